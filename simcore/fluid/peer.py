@@ -1,13 +1,16 @@
-"""OpenFOAM as a peer: ``python -m simcore.fluid.peer [--quick] [--out DIR] [--json]``.
+"""OpenFOAM as a peer: ``python -m simcore.fluid.peer [--quick] [--case ...] [--corner] [--out DIR] [--json]``.
 
-Writes the lid-driven cavity (Re 100, icoFoam) and the plane jet from a slot in a wall
-(Re 13 000, simpleFoam, standard k-epsilon) as OpenFOAM cases on the same grids as
-simcore.fluid, runs both codes in turn (ours, OpenFOAM, ours again; the faster of our
-two runs counts) and reports the field differences (cavity centre-line RMSE, jet
-centre-line speed and half-width RMSE) and the speed per core: cells x iterations per
-CPU second. Where OpenFOAM is not installed (no ``icoFoam`` on PATH; Debian:
-``apt-get install openfoam``) it says so and exits with status 0.
-"""
+Writes the lid-driven cavity (Re 100, icoFoam), the plane jet from a slot in a wall
+(Re 13 000, simpleFoam, standard k-epsilon) and the winnower chamber of
+simcore.devices.winnower_chamber (simpleFoam, standard kEpsilon, the device's centre
+setting: section 50 mm, 7 m/s; ``--corner`` adds 20 mm, 9 m/s) as OpenFOAM cases on the
+same grids as simcore.fluid, runs both codes in turn (ours, OpenFOAM, ours again; the
+faster of our two runs counts) and reports the field differences (cavity centre-line
+RMSE; jet centre-line speed and half-width RMSE; chamber jet-profile RMSE at 2, 4, 6 and
+10 section widths and the relative RMSE of the jet's peak speed along the chamber) and
+the CPU time to the converged field, with cells x iterations per CPU second. Where
+OpenFOAM is not installed (no ``icoFoam`` on PATH; Debian: ``apt-get install
+openfoam``) it says so and exits with status 0."""
 
 from __future__ import annotations
 
@@ -158,6 +161,225 @@ def jet_case(case, cps, length, half, U=10.0, B=0.02, nu=1.5e-5, iters=2000):
     return nx, ny_side, ns
 
 
+# --------------------------------------------------------------------------- winnower chamber
+CHAMBER_STATIONS = (2.0, 4.0, 6.0, 10.0)   # jet-profile stations, x over the section width A
+CHAMBER_WALLS = {   # OpenFOAM's nut on the walls: which wall treatment of the velocity
+    "low_re": "type nutLowReWallFunction; value uniform 0;",   # nut_w = 0: no-slip shear, as ours
+    "wall_functions": "type nutkWallFunction; value uniform 0;",   # log-law shear (simpleFoam's usual)
+}
+
+
+def _chamber_rows(domain):
+    """Rows (cells along the chamber's height) of the three blocks: below the inlet, the
+    inlet as the grid resolves it (the INLET cells of our x- side), above it."""
+    from simcore.fluid.grid import INLET
+
+    d = domain
+    col = d.kind[d.g[0] - 1, d.inner[1], 0] == INLET
+    rows = np.flatnonzero(col)
+    if rows.size == 0 or rows.size != rows[-1] - rows[0] + 1:
+        raise ValueError("the chamber's inlet must be one contiguous run of cells on x-")
+    return int(rows[0]), int(rows.size), int(d.shape[1] - rows[-1] - 1)
+
+
+def chamber_case(case, chamber, iters=5000, walls="low_re", intensity=0.05):
+    """simpleFoam case of :class:`simcore.devices.winnower_chamber.Chamber`: the same grid
+    (three blocks stacked along the height so that the inlet is its own patch, exactly the
+    cells our domain marks as inlet), inlet at the air speed, back wall, floor (collection
+    plane) and roof no-slip walls, far end p = 0; standard kEpsilon, inlet k and epsilon
+    as ours (intensity 5 %, length 0.07 of the resolved slot), k zero-gradient and the
+    log-layer epsilon at the walls (kqRWallFunction, epsilonWallFunction); ``walls``
+    picks nut on the walls (CHAMBER_WALLS). Returns (nx, (rows below, inlet, above), h)."""
+    d = chamber.domain()
+    nx = int(d.shape[0])
+    n0, ns, n2 = _chamber_rows(d)
+    h = float(d.h[0])
+    y0 = float(d.lo[1])
+    y = [y0, y0 + n0 * h, y0 + (n0 + ns) * h, y0 + (n0 + ns + n2) * h]
+    X, Z = nx * h, float(d.hi[2] - d.lo[2])
+    v = []
+    for zz in (0.0, Z):
+        for yy in y:
+            v += [(0.0, yy, zz), (X, yy, zz)]
+    verts = " ".join(f"({a:.9g} {b:.9g} {c:.9g})" for a, b, c in v)
+    blocks = "\n".join(f"hex ({2 * r} {2 * r + 1} {2 * r + 3} {2 * r + 2} {2 * r + 8} {2 * r + 9} {2 * r + 11} "
+                        f"{2 * r + 10}) ({nx} {ny} 1) simpleGrading (1 1 1)" for r, ny in enumerate((n0, ns, n2)))
+
+    def xface(r, c):   # face of block r on x = 0 (c = 0) or x = X (c = 1)
+        return f"({2 * r + c} {2 * r + c + 8} {2 * r + c + 10} {2 * r + c + 2})"
+
+    fb = " ".join(f"({2 * r} {2 * r + 2} {2 * r + 3} {2 * r + 1}) ({2 * r + 8} {2 * r + 9} {2 * r + 11} {2 * r + 10})"
+                  for r in range(3))
+    _write(case, "system/blockMeshDict", "dictionary", "blockMeshDict",
+           f"convertToMeters 1;\nvertices ({verts});\nblocks (\n{blocks}\n);\nedges ();\nboundary (\n"
+           f" inlet {{ type patch; faces ({xface(1, 0)}); }}\n"
+           f" backWall {{ type wall; faces ({xface(0, 0)} {xface(2, 0)}); }}\n"
+           " floor { type wall; faces ((0 1 9 8)); }\n"
+           " roof { type wall; faces ((6 14 15 7)); }\n"
+           f" outlet {{ type patch; faces ({xface(0, 1)} {xface(1, 1)} {xface(2, 1)}); }}\n"
+           f" frontAndBack {{ type empty; faces ({fb}); }}\n);\nmergePatchPairs ();\n")
+    _control(case, "simpleFoam", iters, 1, iters)
+    _write(case, "system/fvSchemes", "dictionary", "fvSchemes",
+           "ddtSchemes { default steadyState; }\ngradSchemes { default Gauss linear; }\n"
+           "divSchemes { default none; div(phi,U) bounded Gauss linearUpwind grad(U); div(phi,k) bounded Gauss upwind;"
+           " div(phi,epsilon) bounded Gauss upwind; div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n"
+           "laplacianSchemes { default Gauss linear corrected; }\ninterpolationSchemes { default linear; }\n"
+           "snGradSchemes { default corrected; }\nwallDist { method meshWave; }\n")
+    _write(case, "system/fvSolution", "dictionary", "fvSolution",
+           "solvers\n{\n p { solver GAMG; smoother GaussSeidel; tolerance 1e-07; relTol 0.1; }\n"
+           " \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-07; relTol 0.1; }\n}\n"
+           "SIMPLE { nNonOrthogonalCorrectors 0; consistent no; residualControl { p 1e-4; U 1e-5; "
+           "\"(k|epsilon)\" 1e-5; } }\n"
+           "relaxationFactors { fields { p 0.3; } equations { U 0.7; \"(k|epsilon)\" 0.7; } }\n")
+    nu = d.mu / d.rho
+    _write(case, "constant/transportProperties", "dictionary", "transportProperties",
+           f"transportModel Newtonian;\nnu [0 2 -1 0 0 0 0] {nu:.9g};\n")
+    _write(case, "constant/turbulenceProperties", "dictionary", "turbulenceProperties",
+           "simulationType RAS;\nRAS { RASModel kEpsilon; turbulence on; printCoeffs on; }\n")
+    U = float(chamber.air_speed)
+    l_in = 0.07 * ns * h
+    k_in = 1.5 * (intensity * U) ** 2
+    e_in = 0.09 ** 0.75 * k_in ** 1.5 / l_in
+    k0 = k_in * 1e-2                      # ours: 1 % of the inlet's k everywhere at the start
+    e0 = 0.09 ** 0.75 * k0 ** 1.5 / l_in
+    wall = "noSlip;"
+    _field(case, "U", "[0 1 -1 0 0 0 0]", "(0 0 0)",
+           {"inlet": f"type fixedValue; value uniform ({U:g} 0 0);", "backWall": f"type {wall}",
+            "floor": f"type {wall}", "roof": f"type {wall}",
+            "outlet": "type pressureInletOutletVelocity; value uniform (0 0 0);", "frontAndBack": "type empty;"})
+    _field(case, "p", "[0 2 -2 0 0 0 0]", "0",
+           {"inlet": "type zeroGradient;", "backWall": "type zeroGradient;", "floor": "type zeroGradient;",
+            "roof": "type zeroGradient;", "outlet": "type fixedValue; value uniform 0;",
+            "frontAndBack": "type empty;"})
+    for name, val, amb, dims, wf in (("k", k_in, k0, "[0 2 -2 0 0 0 0]", "kqRWallFunction"),
+                                     ("epsilon", e_in, e0, "[0 2 -3 0 0 0 0]", "epsilonWallFunction")):
+        w = f"type {wf}; value uniform {amb:g};"
+        _field(case, name, dims, f"{amb:g}",
+               {"inlet": f"type fixedValue; value uniform {val:g};", "backWall": w, "floor": w, "roof": w,
+                "outlet": "type zeroGradient;", "frontAndBack": "type empty;"})
+    nw = CHAMBER_WALLS[walls]
+    _field(case, "nut", "[0 2 -1 0 0 0 0]", "0",
+           {"inlet": "type calculated; value uniform 0;", "backWall": nw, "floor": nw, "roof": nw,
+            "outlet": "type calculated; value uniform 0;", "frontAndBack": "type empty;"})
+    return nx, (n0, ns, n2), h
+
+
+def _openfoam_cells(case, nx, rows):
+    """Cell-centre velocity of the last written time, (nx, ny, 3) as ours (i along x)."""
+    Uv = _read_vectors(case)
+    blocks, off = [], 0
+    for ny in rows:
+        blocks.append(Uv[off:off + nx * ny].reshape(ny, nx, 3))
+        off += nx * ny
+    return np.concatenate(blocks, axis=0).transpose(1, 0, 2)
+
+
+def chamber_fields(ours, theirs, h, width, speed, stations=CHAMBER_STATIONS):
+    """Differences of two chamber fields on the same cells, (nx, ny, 2) velocities in
+    m/s, i along the jet: u_x profiles across the height at ``stations`` (x / A; linear in
+    x between cell columns), RMSE over the profile / air speed; the jet's peak u_x per
+    column (the centre line of a jet that bends) from x = A on, its relative RMSE and
+    the largest shift of the peak's height; the RMSE of the speed over the whole field."""
+    nx, ny = ours.shape[:2]
+    xc = (np.arange(nx) + 0.5) * h
+    prof = {}
+    for st in stations:
+        x = st * width
+        i = min(max(int(np.floor(x / h - 0.5)), 0), nx - 2)
+        w = x / h - 0.5 - i
+        a = (1 - w) * ours[i, :, 0] + w * ours[i + 1, :, 0]
+        b = (1 - w) * theirs[i, :, 0] + w * theirs[i + 1, :, 0]
+        prof[f"{st:g}"] = {"rmse_over_U": float(np.sqrt(np.mean((a - b) ** 2)) / speed),
+                           "max_abs_over_U": float(np.abs(a - b).max() / speed),
+                           "peak_ours": float(a.max() / speed), "peak_openfoam": float(b.max() / speed)}
+    sel = xc >= width
+    um_a, um_b = ours[sel, :, 0].max(axis=1), theirs[sel, :, 0].max(axis=1)
+    ym_a, ym_b = ours[sel, :, 0].argmax(axis=1), theirs[sel, :, 0].argmax(axis=1)
+    sp_a, sp_b = np.linalg.norm(ours[..., :2], axis=-1), np.linalg.norm(theirs[..., :2], axis=-1)
+    return {"profiles": prof,
+            "profile_rmse_over_U_mean": float(np.mean([p["rmse_over_U"] for p in prof.values()])),
+            "centreline_um_rel_rmse": float(np.sqrt(np.mean(((um_a - um_b) / um_b) ** 2))),
+            "centreline_um_max_rel": float(np.abs((um_a - um_b) / um_b).max()),
+            "centreline_peak_height_max_shift_m": float(np.abs(ym_a - ym_b).max() * h),
+            "field_speed_rmse_over_U": float(np.sqrt(np.mean((sp_a - sp_b) ** 2)) / speed),
+            "um_x_over_A": (xc[sel] / width)[::max(1, int(round(width / h)))].tolist(),
+            "um_ours": (um_a / speed)[::max(1, int(round(width / h)))].tolist(),
+            "um_openfoam": (um_b / speed)[::max(1, int(round(width / h)))].tolist()}
+
+
+def _no_eddy_viscosity_at_walls(solver):
+    """Diagnostic only (not the device's air): after every k-epsilon update, give the
+    wall ghost cells nu = 2 nu0 - nu of their fluid neighbour, so that the corner average
+    of four cells that the tangential viscous flux uses on a wall face is nu0. That is the
+    wall of OpenFOAM's nutLowReWallFunction (nut_w = 0); ours otherwise puts about half the
+    wall cell's eddy viscosity on the wall face. Returns False where the solver's
+    internals it needs are not there."""
+    from simcore.fluid.grid import WALL
+
+    t = getattr(solver, "turbulence", None)
+    if t is None or not all(hasattr(t, a) for a in ("g_cell", "g_nb", "update")):
+        return False
+    kind = solver.domain.kind.reshape(-1)
+    sel = kind[t.g_cell] == WALL
+    g, nb = t.g_cell[sel], t.g_nb[sel]
+    update = t.update
+
+    def patched(s, dt):
+        update(s, dt)
+        nu = s.nu.reshape(-1)
+        nu[g] = 2.0 * s.nu0 - nu[nb]
+
+    t.update = patched
+    return True
+
+
+def compare_chamber(width, speed, cell, workdir, walls=("low_re", "wall_functions"), diagnostic=True):
+    """Ours (the device's steady options, twice, the faster counts) against simpleFoam for
+    each wall treatment in ``walls``, in one run; with ``diagnostic`` also ours with no
+    eddy viscosity on the wall faces (:func:`_no_eddy_viscosity_at_walls`)."""
+    from simcore.devices.winnower_chamber import STEADY, Chamber
+    from simcore.fluid import FlowSolver
+
+    ch = Chamber(width, speed, cell=cell)
+
+    def solve(patch):
+        t = time.process_time()
+        s = FlowSolver(ch.domain(), turbulence="k_epsilon")
+        if patch and not _no_eddy_viscosity_at_walls(s):
+            return None
+        res = s.steady(**STEADY)
+        return time.process_time() - t, res.steps, s.cell_velocity()[:, :, 0, :2]
+
+    cells = int(np.prod(ch.domain().shape))
+    out = {"section_width_m": width, "air_speed_m_s": speed, "cell_m": cell, "ours_steady": dict(STEADY),
+           "openfoam": {}}
+    first = solve(False)
+    for wt in walls:
+        case = os.path.join(workdir, f"chamber_{width * 1e3:g}mm_{speed:g}ms_{cell * 1e3:g}mm_{wt}")
+        nx, rows, h = chamber_case(case, ch, walls=wt)
+        of_cpu, of_iters = _run(case, "simpleFoam")
+        out["openfoam"][wt] = {"field": _openfoam_cells(case, nx, rows)[:, :, :2], "openfoam_cpu_s": of_cpu,
+                               "openfoam_iterations": of_iters, "openfoam_converged": of_iters < 5000,
+                               "openfoam_cell_iters_per_cpu_s": cells * of_iters / of_cpu}
+    second = solve(False)          # ours before and after OpenFOAM: the faster counts
+    cpu_us, it_us, u_us = min(first, second, key=lambda r: r[0])
+    out.update({"grid": list(u_us.shape[:2]), "ours_cpu_s": cpu_us, "ours_cpu_s_both": [first[0], second[0]],
+                "ours_steps": it_us, "ours_cell_iters_per_cpu_s": cells * it_us / cpu_us})
+    diag = solve(True) if diagnostic else None
+    for r in out["openfoam"].values():
+        u_of = r.pop("field")
+        r.update(chamber_fields(u_us, u_of, h, width, speed))
+        r["cpu_ratio_openfoam_over_ours"] = r["openfoam_cpu_s"] / cpu_us
+        if diag is not None:
+            dd = chamber_fields(diag[2], u_of, h, width, speed)
+            r["no_eddy_viscosity_at_walls"] = {k: dd[k] for k in (
+                "profile_rmse_over_U_mean", "centreline_um_rel_rmse", "centreline_um_max_rel",
+                "field_speed_rmse_over_U", "um_ours")}
+            r["no_eddy_viscosity_at_walls"]["profiles_rmse_over_U"] = {
+                k: v["rmse_over_U"] for k, v in dd["profiles"].items()}
+    return out
+
+
 def _env():
     env = dict(os.environ)
     if "WM_PROJECT_DIR" not in env:
@@ -264,9 +486,40 @@ def compare_jet(cps, length, half, workdir):
             "ours_cpu_s": cpu_us, "ours_steps": it_us, "openfoam_cpu_s": of_cpu, "openfoam_iterations": of_iters}
 
 
+CASES = ("cavity", "jet", "chamber")
+
+
+def _print_chamber(c):
+    print(f"winnower chamber A = {c['section_width_m'] * 1e3:g} mm, {c['air_speed_m_s']:g} m/s, "
+          f"{c['cell_m'] * 1e3:g} mm cells {c['grid']}: ours {c['ours_cpu_s']:.3g} CPU s ({c['ours_steps']} steps)")
+    for wt, r in c["openfoam"].items():
+        prof = ", ".join(f"{k} A {v['rmse_over_U']:.3f}" for k, v in r["profiles"].items())
+        print(f"  OpenFOAM nut {wt}: {r['openfoam_cpu_s']:.3g} CPU s ({r['openfoam_iterations']} iterations, "
+              f"{r['cpu_ratio_openfoam_over_ours']:.2f}x ours); u_x profile RMSE / U at {prof}; "
+              f"jet peak u relative RMSE {r['centreline_um_rel_rmse']:.3f} (max {r['centreline_um_max_rel']:.3f})")
+        d = r.get("no_eddy_viscosity_at_walls")
+        if d:
+            print(f"    ours with nu0 on the wall faces (diagnostic): profile RMSE / U "
+                  f"{', '.join(f'{v:.3f}' for v in d['profiles_rmse_over_U'].values())}; jet peak relative RMSE "
+                  f"{d['centreline_um_rel_rmse']:.3f} (max {d['centreline_um_max_rel']:.3f})")
+
+
+def _cases(text):
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [n for n in names if n not in CASES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown case {', '.join(bad) or text!r}; choose from {', '.join(CASES)}")
+    return names
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simcore.fluid.peer", description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="coarse grids (cavity 32^2, jet 4 cells per slot)")
+    ap.add_argument("--quick", action="store_true",
+                    help="coarse grids (cavity 32^2, jet 4 cells per slot, chamber 10 mm cells)")
+    ap.add_argument("--case", type=_cases, default=list(CASES),
+                    help=f"comma-separated cases to run (default: {','.join(CASES)})")
+    ap.add_argument("--corner", action="store_true",
+                    help="also the chamber at the 20 mm, 9 m/s corner of the source's Table 4")
     ap.add_argument("--out", help="directory for the OpenFOAM cases (default: a temporary one)")
     ap.add_argument("--json", action="store_true", help="print the report as JSON")
     args = ap.parse_args(argv)
@@ -279,20 +532,33 @@ def main(argv=None) -> int:
         return 2
     work = args.out or tempfile.mkdtemp(prefix="simcore_peer_")
     n = 32 if args.quick else 64
-    rep = {"openfoam": shutil.which("icoFoam"), "cavity_re100": compare_cavity(n, work),
-           "plane_jet": compare_jet(4, 24.0, 8.0, work) if args.quick else compare_jet(6, 40.0, 12.0, work),
-           "cases": work}
+    cell = 0.01 if args.quick else 0.005
+    rep = {"openfoam": shutil.which("icoFoam"), "cases": work}
+    if "cavity" in args.case:
+        rep["cavity_re100"] = compare_cavity(n, work)
+    if "jet" in args.case:
+        rep["plane_jet"] = compare_jet(4, 24.0, 8.0, work) if args.quick else compare_jet(6, 40.0, 12.0, work)
+    if "chamber" in args.case:
+        rep["chamber"] = [compare_chamber(0.05, 7.0, cell, work)]
+        if args.corner:
+            rep["chamber"].append(compare_chamber(0.02, 9.0, cell, work))
     if args.json:
         print(json.dumps(rep, indent=2))
-    else:
-        c, j = rep["cavity_re100"], rep["plane_jet"]
+        return 0
+    if "cavity_re100" in rep:
+        c = rep["cavity_re100"]
         print(f"cavity Re 100 {c['grid']}: u centre line RMSE ours-OpenFOAM {c['rmse_ours_vs_openfoam']:.4f}, "
               f"ours-Ghia {c['rmse_ours_vs_ghia']:.4f}, OpenFOAM-Ghia {c['rmse_openfoam_vs_ghia']:.4f}; "
               f"cell-iterations per CPU s: ours {c['ours_cell_iters_per_cpu_s']:.3g}, "
               f"OpenFOAM {c['openfoam_cell_iters_per_cpu_s']:.3g}")
+    if "plane_jet" in rep:
+        j = rep["plane_jet"]
         print(f"plane jet {j['grid']}: centre-line speed relative RMSE {j['um_rel_rmse']:.3f}, half-width "
               f"{j['b_rel_rmse']:.3f}; cell-iterations per CPU s: ours {j['ours_cell_iters_per_cpu_s']:.3g}, "
-              f"OpenFOAM {j['openfoam_cell_iters_per_cpu_s']:.3g}; cases in {work}")
+              f"OpenFOAM {j['openfoam_cell_iters_per_cpu_s']:.3g}")
+    for c in rep.get("chamber", []):
+        _print_chamber(c)
+    print(f"cases in {work}")
     return 0
 
 
