@@ -188,8 +188,8 @@ def parse_factor(spec: str) -> Factor:
         if len(parts) > 2:
             raise UserError(f"{where}: expected NAME=L1,L2,...[:UNIT]")
         unit = parts[1].strip() if len(parts) == 2 else ""
-        levels = [_number(s.strip(), where) for s in parts[0].split(",")]
-        return Factor.from_levels(name, levels, unit=unit)
+        values = [_number(s.strip(), where) for s in parts[0].split(",")]
+        return Factor.from_levels(name, values, unit=unit)
     if len(parts) not in (2, 3):
         raise UserError(f"{where}: expected NAME=LOW:HIGH[:UNIT], e.g. width=20:80:mm")
     low = _number(parts[0].strip(), where)

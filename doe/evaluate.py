@@ -191,7 +191,7 @@ def evaluate(plan, model="quadratic", samples: int = 4000, seed: int = 0,
     df_residual = n - p
     from doe.matrix import pure_error_groups
 
-    groups = pure_error_groups(coded, np.asarray(plan.block) if len(block_names) else None)
+    groups = pure_error_groups(coded, list(plan.block) if len(block_names) else None)
     df_pure = int(n - len(np.unique(groups)))
     df_lof = df_residual - df_pure
     if df_residual <= 0:

@@ -101,21 +101,21 @@ def write_atomic(path, content: str | bytes, *, make_parents: bool = False,
     return write_atomic_group([(path, content)], make_parents=make_parents, what=what)[0]
 
 
-def write_atomic_group(items: Iterable[tuple[object, str | bytes]], *, make_parents: bool = False,
+def write_atomic_group(items: Iterable[tuple[str | os.PathLike[str], str | bytes]], *, make_parents: bool = False,
                        what: str = "output file") -> list[Path]:
     """Write several files that belong together (a plan and its JSON sidecar).
 
     Every file is staged before any is renamed, so a failure writes none of them; the
     first item is renamed last, so the main file never appears without its companions.
     """
-    items = [(Path(p), _encode(c)) for p, c in items]
-    kinds = [_check_target(p, make_parents, what) for p, _ in items]
+    encoded = [(Path(p), _encode(c)) for p, c in items]
+    kinds = [_check_target(p, make_parents, what) for p, _ in encoded]
     staged: list[tuple[Path, str]] = []
     try:
-        for (path, data), kind in zip(items, kinds):
+        for (path, data), kind in zip(encoded, kinds):
             if kind != "chardev":
                 staged.append((path, _stage(path, data)))
-        for (path, data), kind in zip(items, kinds):
+        for (path, data), kind in zip(encoded, kinds):
             if kind == "chardev":
                 try:
                     with open(path, "wb") as fh:
@@ -130,4 +130,4 @@ def write_atomic_group(items: Iterable[tuple[object, str | bytes]], *, make_pare
     finally:
         for _, tmp in staged:
             Path(tmp).unlink(missing_ok=True)
-    return [p for p, _ in items]
+    return [p for p, _ in encoded]

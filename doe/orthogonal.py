@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pandas as pd
@@ -52,8 +51,10 @@ def _levels(df: pd.DataFrame, col: str) -> pd.Series:
 
 
 def range_analysis(data: pd.DataFrame, columns: Sequence[str], response: str,
-                   goal: Literal["maximize", "minimize"] = "maximize") -> RangeAnalysis:
-    """Range (extreme-difference) analysis of an orthogonal-array experiment."""
+                   goal: str = "maximize") -> RangeAnalysis:
+    """Range (extreme-difference) analysis of an orthogonal-array experiment.
+
+    ``goal``: maximize or minimize (max, maximise, min, minimise accepted)."""
     goal = {"max": "maximize", "maximise": "maximize", "min": "minimize", "minimise": "minimize"}.get(goal, goal)
     if goal not in ("maximize", "minimize"):
         raise UserError(f"goal {goal!r}: use maximize or minimize")
@@ -68,7 +69,7 @@ def range_analysis(data: pd.DataFrame, columns: Sequence[str], response: str,
             kbars[level] = K / mask.sum()
             rows.append({"factor": col, "level": _plain(level), "n": int(mask.sum()), "K": K, "k_bar": kbars[level]})
         chooser = max if goal == "maximize" else min
-        lvl = chooser(kbars, key=kbars.get)
+        lvl = chooser(kbars, key=lambda level: kbars[level])
         best[col] = _plain(lvl)
         ranges.append({"factor": col, "R": max(kbars.values()) - min(kbars.values()), "best_level": _plain(lvl)})
     rdf = pd.DataFrame(ranges)
@@ -88,7 +89,7 @@ def orthogonal_anova(data: pd.DataFrame, columns: Sequence[str], response: str,
     ybar = y.mean()
     sst = float(np.sum((y - ybar) ** 2))
 
-    def col_ss(col):
+    def col_ss(col: str) -> tuple[float, int]:
         s = _levels(data, col)
         ss = 0.0
         for level in s.unique():
@@ -96,7 +97,7 @@ def orthogonal_anova(data: pd.DataFrame, columns: Sequence[str], response: str,
             ss += mask.sum() * (y[mask].mean() - ybar) ** 2
         return float(ss), int(s.nunique() - 1)
 
-    factor_rows = [(c, *col_ss(c)) for c in columns]
+    factor_rows: list[tuple[str, float, int]] = [(c, *col_ss(c)) for c in columns]
     ss_e = sum(col_ss(c)[0] for c in error_columns)
     df_e = sum(col_ss(c)[1] for c in error_columns)
     # what the array leaves unexplained beyond the listed columns (replicates, unlisted columns)

@@ -328,7 +328,7 @@ def _block_two_level(d: CodedDesign, k: int, blocks: int, names) -> CodedDesign:
 MAX_PLAN_RUNS = 100_000
 
 
-def _check_size(what: str, count: int, max_runs: int) -> None:
+def _check_size(what: str, count: float, max_runs: int) -> None:
     if count > max_runs:
         raise UserError(f"{what} gives more than {max_runs} runs, the limit of a plan; "
                         "raise it with --max-runs N if you mean it")
@@ -442,7 +442,7 @@ def _numeric_column(df, col, path):
 
 
 def _recover_factor(name, actual, coded, path, meta) -> Factor:
-    points = {}
+    points: dict[float, float] = {}
     for a, c in zip(actual, coded):
         points.setdefault(round(c, 9), a)
     if len(points) < 2:

@@ -12,10 +12,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
 from experiments.study import Study
+
+if TYPE_CHECKING:  # annotations only: the stages are imported when a study reaches them
+    from doe.optimize.search import OptimizationResult
 
 
 def analyze(study: Study, results: pd.DataFrame, response: str):
@@ -24,9 +28,9 @@ def analyze(study: Study, results: pd.DataFrame, response: str):
     try:
         from doe.analysis import analyze as analyze_response
     except ImportError:
-        analyze_response = None
-    bounds = next((r.bounds for r in study.responses if r.name == response), None)
-    if analyze_response is not None:
+        pass
+    else:
+        bounds = next((r.bounds for r in study.responses if r.name == response), None)
         return analyze_response(results, response, study.doe_factors, model=study.model, block=study.block,
                                 reduce=study.reduce, alpha_out=study.alpha_out, transform=study.transform,
                                 bounds=bounds)
@@ -71,7 +75,7 @@ class StudyOptimum:
     shows the same solution.
     """
 
-    result: object
+    result: OptimizationResult
     seed: int
     units: dict = field(default_factory=dict)
 

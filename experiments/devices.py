@@ -55,9 +55,9 @@ def registered() -> dict[str, str]:
     """Every registered device: name -> ``package.module:function``."""
     out = dict(REGISTRY)
     try:
-        points = metadata.entry_points(group=ENTRY_POINT_GROUP)
+        points = list(metadata.entry_points(group=ENTRY_POINT_GROUP))
     except Exception:  # a broken installed distribution must not stop the built-in devices
-        points = ()
+        points = []
     for ep in points:
         if ep.name not in out and _ENTRY_RE.match(ep.value.replace(" ", "")):
             out[ep.name] = ep.value.replace(" ", "")

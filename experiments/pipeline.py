@@ -116,15 +116,17 @@ def make_plan_frame(study: Study, max_runs: int | None = None) -> pd.DataFrame:
     if study.design == "file":
         return read_plan_file(study)
     try:
-        from doe.plan import make_plan
+        from doe.plan import MAX_PLAN_RUNS, make_plan
     except ImportError as exc:  # pragma: no cover - doe.plan is part of the toolkit
         raise UserError(f"plans are not available in this install ({exc})") from None
+    if study.design is None:
+        raise UserError(f"{study.path}: a measured-data study has no plan to make")
     options = dict(study.design_options)
     center = options.pop("center", None)
     try:
-        limit = {} if max_runs is None else {"max_runs": max_runs}
         plan = make_plan(study.design, study.doe_factors, center=center,
-                         replicates=study.replicates, seed=study.seed, **limit, **options)
+                         replicates=study.replicates, seed=study.seed,
+                         max_runs=MAX_PLAN_RUNS if max_runs is None else max_runs, **options)
     except UserError as exc:  # say which file the bad option came from
         raise UserError(f"{study.path}: [design]: {exc}") from None
     return plan.to_frame()
@@ -180,6 +182,13 @@ def run_id_of(point_id: int, repetition: int, repetitions: int) -> int:
     return (point_id - 1) * repetitions + repetition
 
 
+def _device(study: Study) -> str:
+    """The device a simulated study runs (the callers refuse measured-data studies first)."""
+    if study.device is None:
+        raise UserError(f"{study.path}: a measured-data study has no device to run")
+    return study.device
+
+
 def plan_specs(study: Study, frame: pd.DataFrame, preset: str | None = None) -> list[RunSpec]:
     """One RunSpec per plan row and repetition: fixed parameters plus the factors' actual values.
 
@@ -193,7 +202,7 @@ def plan_specs(study: Study, frame: pd.DataFrame, preset: str | None = None) -> 
         params = study.device_params(actual, preset)
         for rep in range(1, n + 1):
             run_id = run_id_of(point_id, rep, n)
-            specs.append(RunSpec(run_id=run_id, device=study.device, params=params,
+            specs.append(RunSpec(run_id=run_id, device=_device(study), params=params,
                                  seed=run_seed(study.seed, run_id), target=study.device_target))
     return sorted(specs, key=lambda s: s.run_id)
 
@@ -226,8 +235,8 @@ def results_frame(study: Study, frame: pd.DataFrame, runs: Sequence) -> pd.DataF
         seeds.append(" ".join(str(r.seed) for r in reps if r is not None))
         counts.append(len(done))
         for name in names:
-            values = [(r.responses or {}).get(name) for r in done]
-            values = [float(v) for v in values if v is not None]
+            given = [(r.responses or {}).get(name) for r in done]
+            values = [float(v) for v in given if v is not None]
             columns[name].append(sum(values) / len(values) if values else math.nan)
             if name in sds:
                 sds[name].append(float(pd.Series(values).std(ddof=1)) if len(values) > 1 else math.nan)
@@ -581,7 +590,7 @@ def confirm_study(study: Study, *, n_runs: int = 3, runs_root="runs", quick: boo
         raise UserError(f"{outdir / OPTIMUM_JSON}: the optimum is damaged; {again} writes it "
                         "again") from None
     params = study.device_params(actual)
-    specs = [RunSpec(run_id=i, device=study.device, params=params, target=study.device_target,
+    specs = [RunSpec(run_id=i, device=_device(study), params=params, target=study.device_target,
                      seed=run_seed(study.seed, i, stream="confirm")) for i in range(1, n_runs + 1)]
     with Ledger(outdir / LEDGER_FILE) as ledger:
         ledger.acquire()

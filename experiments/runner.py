@@ -132,7 +132,9 @@ def _set_numba_threads(threads: int) -> None:
     if "numba" in sys.modules:  # already imported here: lower the thread count at run time
         import numba
 
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+        # numba.config fills its NUMBA_* settings from the environment at import, out of mypy's sight
+        limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+        numba.set_num_threads(max(1, min(threads, limit)))
     else:
         os.environ["NUMBA_NUM_THREADS"] = str(threads)
 
@@ -152,7 +154,8 @@ def _check_responses(responses) -> dict:
     return out
 
 
-def _missing_response(responses: Mapping, required: Sequence[str]) -> str | None:
+def _missing_response(responses: Mapping[str, float | None] | None, required: Sequence[str]) -> str | None:
+    responses = responses or {}
     for name in required:
         if name not in responses:
             return (f"the device returned no response {name!r} (it returns: "
@@ -168,11 +171,12 @@ def _timeout_message(timeout: float) -> str:
 
 def _was_timeout(exc: BaseException) -> bool:
     """The alarm fired inside a compiled kernel: Numba reports a SystemError around it."""
+    link: BaseException | None = exc
     seen = 0
-    while exc is not None and seen < 10:
-        if isinstance(exc, _RunTimeout):
+    while link is not None and seen < 10:
+        if isinstance(link, _RunTimeout):
             return True
-        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+        link, seen = link.__cause__ or link.__context__, seen + 1
     return False
 
 
@@ -186,33 +190,36 @@ def run_one(spec: RunSpec, threads: int = 1, timeout: float | None = None) -> Ru
 
     _set_numba_threads(threads)
     started_at, t0 = utc_now(), time.perf_counter()
-    use_alarm = timeout is not None and threading.current_thread() is threading.main_thread()
+    # the alarm's limit, or None: no limit, or not the main thread (signals go there only)
+    alarm = timeout if threading.current_thread() is threading.main_thread() else None
     previous = None
     try:
-        if use_alarm:
+        if alarm is not None:
+            limit = alarm
+
             def _alarm(signum, frame):
-                raise _RunTimeout()
+                raise _RunTimeout(_timeout_message(limit))
 
             previous = signal.signal(signal.SIGALRM, _alarm)
-            signal.setitimer(signal.ITIMER_REAL, timeout)
+            signal.setitimer(signal.ITIMER_REAL, alarm)
         simulate = load_target(spec.target or spec.device)
         responses = _check_responses(simulate(dict(spec.params), spec.seed))
         error = None
-    except _RunTimeout:
-        responses, error = None, _timeout_message(timeout)
+    except _RunTimeout as exc:
+        responses, error = None, str(exc)
     except SystemExit as exc:  # a device that ends the process fails only its run
         responses, error = None, (f"the device called sys.exit({exc.code!r}); a device returns "
                                   "its responses or raises")
     except Exception as exc:  # the run failed; the study goes on
         responses = None
-        if use_alarm and _was_timeout(exc):
-            error = _timeout_message(timeout)
+        if alarm is not None and _was_timeout(exc):
+            error = _timeout_message(alarm)
         else:
             where = traceback.extract_tb(exc.__traceback__)[-1]
             error = (f"{type(exc).__name__}: {exc} "
                      f"(at {Path(where.filename).name}:{where.lineno})")
     finally:
-        if use_alarm:
+        if alarm is not None:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
     return RunOutcome(run_id=spec.run_id, responses=responses, error=error, started_at=started_at,
@@ -322,12 +329,12 @@ class _LocalPool:
         return idle
 
     def wait(self, timeout: float | None, poll_s: float = 0.5) -> list[RunOutcome]:
-        busy = [w for w in self.pool if w.spec is not None]
+        busy = [(w, w.spec) for w in self.pool if w.spec is not None]
         if not busy:
             return []
-        mp_wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout=poll_s)
+        mp_wait([w.conn for w, _ in busy] + [w.proc.sentinel for w, _ in busy], timeout=poll_s)
         out = []
-        for w in busy:
+        for w, spec in busy:
             outcome = None
             try:
                 while outcome is None and w.conn.poll():
@@ -342,7 +349,6 @@ class _LocalPool:
                 w.spec = None
                 out.append(outcome)
                 continue
-            spec = w.spec
             if not w.proc.is_alive():
                 w.proc.join()
                 out.append(RunOutcome(spec.run_id, None, _death_message(w.proc.exitcode),
@@ -515,7 +521,7 @@ def execute(study_name: str, specs: Sequence[RunSpec], ledger: Ledger, *,
     pool_name, pool_workers = _LocalPool.name, workers or 1
     try:
         pool = (_DaskPool(scheduler, dask_local, threads) if (scheduler or dask_local)
-                else _LocalPool(workers, threads))
+                else _LocalPool(pool_workers, threads))
         pool_name, pool_workers = pool.name, pool.workers
         ledger.set_meta(executor=pool.name, workers=pool.workers, threads_per_worker=threads)
         bar = _progress(study_name, len(todo), progress)
@@ -531,8 +537,9 @@ def execute(study_name: str, specs: Sequence[RunSpec], ledger: Ledger, *,
             outcomes = pool.wait(timeout)
             in_flight -= len(outcomes)
             for out in outcomes:
-                if out.error is None and _missing_response(out.responses, required):
-                    out = replace(out, error=_missing_response(out.responses, required))
+                missing = _missing_response(out.responses, required) if out.error is None else None
+                if missing:
+                    out = replace(out, error=missing)
                 ledger.finish(out.run_id, responses=out.responses, error=out.error,
                               elapsed_s=out.elapsed_s, host=out.host, pid=out.pid,
                               started_at=out.started_at, kind=kind)

@@ -18,7 +18,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import tomllib
 
@@ -246,7 +246,7 @@ class _Checker:
         self.path = path
         self.loc = _Locator(text)
 
-    def fail(self, where: tuple, message: str) -> None:
+    def fail(self, where: tuple, message: str) -> NoReturn:
         line = self.loc.line(*where)
         table = _table_label(where)
         prefix = f"{self.path}:{line}" if line else f"{self.path}"

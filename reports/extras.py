@@ -17,7 +17,7 @@ import pandas as pd
 
 import reports.figures as F
 import reports.model_graphs as G
-from reports.render import FigureGrid, Heading, Notes, Paragraph, TableBlock
+from reports.render import Block, FigureGrid, Heading, Notes, Paragraph, TableBlock
 from reports.tables import fmt_auto, frame_table
 
 MAX_OVERLAYS = 6   # pairs shown in the overlay section (all pairs of four factors)
@@ -101,11 +101,11 @@ def _ramp(goal, value=None, x_label=None) -> dict:
             "value": value, "goal": text}
 
 
-def optimization_blocks(optimization, fits: Sequence, *, units=None) -> list:
+def optimization_blocks(optimization, fits: Sequence, *, units=None) -> list[Block]:
     """Ranked solutions, desirability ramps, the overlay plot of the feasible region
     and every warning the optimiser attached."""
     factors = list(fits[0].factors)
-    out = [Heading("Optimisation")]
+    out: list[Block] = [Heading("Optimisation")]
     goals = list(getattr(optimization, "goals", ()))
     fgoals = list(getattr(optimization, "factor_goals", ()))
     if goals or fgoals:
@@ -147,7 +147,7 @@ def optimization_blocks(optimization, fits: Sequence, *, units=None) -> list:
     numeric = [j for j, f in enumerate(factors) if not f.categorical]
     coded_best = best_solution_coded(optimization, factors)
     region = getattr(optimization, "region", None)
-    if active and region is not None and len(numeric) >= 2:
+    if active and region is not None and coded_best is not None and len(numeric) >= 2:
         for i, j in list(itertools.combinations(numeric, 2))[:MAX_OVERLAYS]:
             figs.append(G.overlay(models, active, region=region, reference=coded_best, pair=(i, j),
                                   solution=coded_best, key=f"overlay_{factors[i].name}_{factors[j].name}"))
@@ -169,10 +169,10 @@ def _frame(obj) -> pd.DataFrame:
     return pd.DataFrame(list(obj))
 
 
-def confirmation_blocks(confirmation) -> list:
+def confirmation_blocks(confirmation) -> list[Block]:
     """Confirmation runs (``doe confirm``'s ``confirm.json``): each response's runs and
     their mean against the 95 % prediction intervals at the optimum."""
-    out = [Heading("Confirmation runs")]
+    out: list[Block] = [Heading("Confirmation runs")]
     if isinstance(confirmation, Mapping) and isinstance(confirmation.get("responses"), Mapping):
         if confirmation.get("factors"):
             out.append(Paragraph("At " + ", ".join(f"{k} = {float(v):.4g}"
@@ -222,9 +222,9 @@ def _picture_bytes(picture) -> bytes:
     return data
 
 
-def simulation_blocks(device_picture=None, run_times=None, device_caption: str = "") -> list:
+def simulation_blocks(device_picture=None, run_times=None, device_caption: str = "") -> list[Block]:
     """A picture of the device for one run, and the wall time per run (plot and table)."""
-    out = [Heading("Simulation")]
+    out: list[Block] = [Heading("Simulation")]
     figs = []
     if device_picture is not None:
         png = _picture_bytes(device_picture)

@@ -16,7 +16,17 @@ from scipy import stats
 import reports.figures as F
 import reports.model_graphs as G
 from doe.diagnostics import outlier_limit
-from reports.render import FigureGrid, Heading, Notes, Paragraph, Preformatted, TableBlock, TableRow, safe_stem
+from reports.render import (
+    Block,
+    FigureGrid,
+    Heading,
+    Notes,
+    Paragraph,
+    Preformatted,
+    TableBlock,
+    TableRow,
+    safe_stem,
+)
 from reports.tables import (
     anova_table,
     coefficients_table,
@@ -43,7 +53,7 @@ def response_label(fit, units: Mapping[str, str] | None = None) -> str:
 
 # -- design -------------------------------------------------------------------------
 def design_blocks(fits: Sequence, *, data: pd.DataFrame | None, study_meta: Mapping | None,
-                  units: Mapping[str, str] | None = None) -> list:
+                  units: Mapping[str, str] | None = None) -> list[Block]:
     """Design summary (type, factors with units and levels, runs, blocks, centre points)
     and the run table with every response."""
     fit = fits[0]
@@ -80,7 +90,7 @@ def design_blocks(fits: Sequence, *, data: pd.DataFrame | None, study_meta: Mapp
             Paragraph("The run table with every response is in the appendix at the end.")]
 
 
-def run_table_blocks(fits: Sequence, data: pd.DataFrame | None) -> list:
+def run_table_blocks(fits: Sequence, data: pd.DataFrame | None) -> list[Block]:
     """The appendix: the run table, formatted as recorded."""
     runs = run_table(fits, data)
     # the coded columns are in the runs table the report was made from; on the page they
@@ -138,15 +148,15 @@ _SUMMARY_HEADERS = {"aliased": "Aliased", "suggested": "Suggested", "sequential_
                     "r2": "R²", "std_dev": "Std. Dev.", "press": "PRESS"}
 
 
-def summary_blocks(analysis, prefix: str) -> list:
+def summary_blocks(analysis, prefix: str) -> list[Block]:
     """Fit summary (sequential model SS, lack of fit per order, suggested model) and the
     terms removed by model reduction, when the Analysis carries them."""
-    out = []
+    out: list[Block] = []
     frames = _frames_of_summary(analysis)
     if frames:
         out.append(Heading("Fit summary", 3))
         fs = getattr(analysis, "fit_summary_tables", None)
-        if getattr(fs, "suggested", None):
+        if fs is not None and getattr(fs, "suggested", None):
             out.append(Paragraph(f"Suggested model: {fs.suggested} (the highest order whose terms are "
                                  f"significant at alpha = {fs.alpha:g}, not aliased, without significant "
                                  f"lack of fit). Model fitted: {getattr(analysis, 'model', '')}."))
@@ -187,7 +197,7 @@ _DIAG_FORMATS = {c: (lambda v: fmt_fixed(v, 3)) for c in ("leverage", "studentiz
                                                           "studentized_external", "cooks_d", "dffits")}
 
 
-def diagnostics_blocks(analysis, prefix: str, label: str) -> list:
+def diagnostics_blocks(analysis, prefix: str, label: str) -> list[Block]:
     """The per-run diagnostics table, outliers named, and the six diagnostic plots."""
     fit = fit_of(analysis)
     d = fit.diagnostics()
@@ -200,7 +210,7 @@ def diagnostics_blocks(analysis, prefix: str, label: str) -> list:
     limit = outlier_limit(n, n - p - 1)
     flagged = [r for r, o in zip(runs, d["outlier"]) if bool(o)]
     ro = np.asarray(runs, float) if all(isinstance(r, (int, float, np.number)) for r in runs) else np.arange(1, n + 1)
-    out = [Heading("Diagnostics", 3),
+    out: list[Block] = [Heading("Diagnostics", 3),
            TableBlock(frame_table(d, key=f"{prefix}_diagnostics", title="Diagnostics per run",
                                   headers=_DIAG_HEADERS, formatters=_DIAG_FORMATS)),
            Notes((f"Outliers (|externally studentized residual| > {limit:.2f}, Bonferroni 5 %): "
@@ -246,12 +256,12 @@ def box_cox_figure(analysis, prefix: str):
     return F.ReportFigure(fig.key, fig.title, fig.png, cap)
 
 
-def model_blocks(fit, prefix: str, warned=()) -> list:
+def model_blocks(fit, prefix: str, warned=()) -> list[Block]:
     """ANOVA, fit statistics, coefficients and the final equation (coded and actual)."""
     what = "partial (type III)" if getattr(fit, "ss_type", "partial") == "partial" else "sequential (type I)"
     tr = getattr(fit, "transform", None)
     tr_label = getattr(tr, "label", "none")
-    out = [Heading("ANOVA", 3)]
+    out: list[Block] = [Heading("ANOVA", 3)]
     anova = anova_table(fit.anova(), key=f"{prefix}_anova",
                         title=f"ANOVA for {fit.response}, {what} sums of squares")
     out.append(TableRow((anova, fit_stats_table(fit.fit_stats(), key=f"{prefix}_fit_stats"))))
@@ -280,14 +290,14 @@ def _scaled_name(fit, tr_label: str) -> str:
     return str(fit.response) if tr_label == "none" else f"{tr_label}({fit.response})"
 
 
-def graph_blocks(fit, prefix: str, label: str, reference: np.ndarray, reference_name: str) -> list:
+def graph_blocks(fit, prefix: str, label: str, reference: np.ndarray, reference_name: str) -> list[Block]:
     """Contours and 3-D surfaces for every factor pair, perturbation and effect plots."""
     numeric = G.numeric_factors(fit)
     if not numeric:
         return []
     coded = np.asarray(fit.coded, float)
     observed = np.asarray(fit.y_raw, float)
-    out = [Heading("Model graphs", 3),
+    out: list[Block] = [Heading("Model graphs", 3),
            Paragraph(f"Factors not on a graph are held at the {reference_name}; design points lying on "
                      "the plotted plane are marked (on the surfaces at their observed response).")]
     if len(fit.factors) != len(numeric):
@@ -302,14 +312,14 @@ def graph_blocks(fit, prefix: str, label: str, reference: np.ndarray, reference_
     return out
 
 
-def analysis_blocks(analysis, *, units=None, reference=None, reference_name="design centre") -> list:
+def analysis_blocks(analysis, *, units=None, reference=None, reference_name="design centre") -> list[Block]:
     """Everything the report says about one response."""
     fit = fit_of(analysis)
     prefix = safe_stem(fit.response)
     label = response_label(fit, units)
     k = len(fit.factors)
     ref = np.zeros(k) if reference is None else np.asarray(reference, float)
-    out = [Heading(f"Response: {fit.response}")]
+    out: list[Block] = [Heading(f"Response: {fit.response}")]
     warnings = _text_items(getattr(analysis, "warnings", None))
     if warnings:
         out.append(Notes(tuple(warnings), kind="warning"))

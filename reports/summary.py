@@ -57,7 +57,7 @@ def _prediction(name, r, units) -> str:
 
 
 def _confirmation_line(confirmation) -> list[str]:
-    lines = []
+    lines: list[str] = []
     if hasattr(confirmation, "columns") and {"response", "confirmation", "inside"} <= set(confirmation.columns):
         return _confirmation_frame_lines(confirmation)
     responses = confirmation.get("responses") if isinstance(confirmation, Mapping) else None

@@ -423,9 +423,10 @@ class _Field:
     def force_on(self, pos, vel, radius, drag_factor=1.0, t=0.0) -> np.ndarray:
         """Drag (+buoyancy) force (N) on one sphere; a Python-side convenience."""
         code, params, meta, uvw = self.kernel_args()
-        return np.array(air_drag(code, params, meta, uvw, *map(float, pos),
-                                 *map(float, vel), float(radius), float(drag_factor),
-                                 float(t)))
+        x, y, z = (float(c) for c in pos)
+        vx, vy, vz = (float(c) for c in vel)
+        return np.array(air_drag(code, params, meta, uvw, x, y, z, vx, vy, vz, float(radius),
+                                 float(drag_factor), float(t)))
 
 
 _EMPTY = np.zeros(1)
@@ -594,16 +595,16 @@ class GriddedAir(_Field):
             raise SimcoreInputError(f"{path}: no data rows after the header")
         data = np.array(rows)
         data[:, :3] *= scale
-        axes = []
+        axes: list[np.ndarray] = []
         for d, name in enumerate("xyz"):
-            vals = np.unique(np.round(data[:, d], 12))
-            if len(vals) > 1:
-                steps = np.diff(vals)
+            levels = np.unique(np.round(data[:, d], 12))
+            if len(levels) > 1:
+                steps = np.diff(levels)
                 if np.max(steps) - np.min(steps) > 1e-6 * np.max(steps):
                     raise SimcoreInputError(
                         f"{path}: {name} values are not evenly spaced (steps from "
                         f"{np.min(steps):g} to {np.max(steps):g}); resample to a regular grid")
-            axes.append(vals)
+            axes.append(levels)
         shape = tuple(len(a) for a in axes)
         if int(np.prod(shape)) != len(data):
             raise SimcoreInputError(

@@ -224,7 +224,7 @@ class Factory:
     max_attempts: int = 50
     name: str = "factory"
     walls: tuple = ()
-    _wallset: object = field(init=False, repr=False)
+    _wallset: WallSet = field(init=False, repr=False)
     _owed: np.ndarray = field(init=False, repr=False)
     _backlog: np.ndarray = field(init=False, repr=False)
     _inserted: np.ndarray = field(init=False, repr=False)

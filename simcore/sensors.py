@@ -229,7 +229,7 @@ class TimeSeries:
         if (lo is None) != (hi is None):
             raise SimcoreInputError(f"time series {self.name!r}: give both lo and hi of the region, or neither")
         self.box = None if lo is None else _box(lo, hi, f"time series {self.name!r}")
-        self._rows = {k: [] for k in _TS_COLUMNS}
+        self._rows: dict[str, list[float]] = {k: [] for k in _TS_COLUMNS}
         self._species = np.zeros(0, dtype=np.int64)
         self._t_last = -math.inf
 
@@ -370,20 +370,21 @@ class Exits:
         along = np.stack([pos @ a for a in self.along], axis=1)[out] if self.along else np.zeros((out.size, 0))
         q = pos[out].copy()
         te = np.full(out.size, float(t))
-        for j, k in enumerate(out):
-            e = self.exits[which[k]]
-            speed = float(vel[k] @ self._normals[which[k]])
+        for j, i in enumerate(out):
+            e = self.exits[which[i]]
+            speed = float(vel[i] @ self._normals[which[i]])
             if e.locate and speed > 0.0:
-                back = depth[k] / speed
-                q[j] = pos[k] - back * vel[k]
+                back = depth[i] / speed
+                q[j] = pos[i] - back * vel[i]
                 te[j] = t - back
         self._rows.append((te, ids[out].copy(), species[out].copy(), which[out], mass[out].copy(), q, along))
         nf = free.size
         slots = [free[out[out < nf]]]
-        bs = self.bodies.bodies_state if held is not None else None
-        for k in out[out >= nf]:
-            b = held[k - nf]
-            slots.append(np.arange(bs.first[b], bs.first[b] + bs.count[b]))
+        if held is not None:  # a body that left takes all its spheres with it
+            bs = self.bodies.bodies_state
+            for i in out[out >= nf]:
+                b = held[i - nf]
+                slots.append(np.arange(bs.first[b], bs.first[b] + bs.count[b]))
         return np.concatenate(slots).astype(np.int64)
 
     def result(self) -> ExitsResult:

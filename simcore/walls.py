@@ -68,7 +68,7 @@ from simcore.wall_kernels import (  # noqa: F401
 _APERTURES = {"square": APERTURE_SQUARE, "round": APERTURE_ROUND}
 
 
-def _motion(motion) -> Motion:
+def _motion(motion) -> Motion | TableMotion:
     if motion is None:
         return STATIC
     if not isinstance(motion, (Motion, TableMotion)):

@@ -103,6 +103,18 @@ def test_bad_goal_specs():
         parse_goal("loss:min:a:5")
 
 
+def test_a_goal_without_limits_says_so():
+    # found by mypy: shortfall, progress and feasible did arithmetic on the None limits of a
+    # goal not yet filled from the data (TypeError) where desirability gave a clear error
+    g = Goal("loss", "min")
+    for method in (g.desirability, g.shortfall, g.progress, g.feasible):
+        with pytest.raises(UserError, match="goal on loss: limits not set"):
+            method([1.0, 2.0])
+    filled = g.with_default_limits(1.0, 3.0)
+    assert list(filled.feasible([0.5, 3.5])) == [True, False]
+    assert list(filled.progress([1.0, 2.0])) == [1.0, 0.5]
+
+
 def test_feasible_grid_against_direct_evaluation():
     axial = 1.682 * np.vstack([np.eye(3), -np.eye(3)])
     region = make_region(FACTORS, "cube", coded_runs=axial)

@@ -46,11 +46,11 @@ def labelled(coded, point_type: str, block: int = 1) -> CodedDesign:
 
 def stack(*parts: CodedDesign, info: dict | None = None) -> CodedDesign:
     """Rows of several labelled parts, in the order given."""
-    parts = [p for p in parts if p.runs and p.coded.size]
+    kept = [p for p in parts if p.runs and p.coded.size]
     return CodedDesign(
-        np.vstack([p.coded for p in parts]),
-        sum((p.point_type for p in parts), ()),
-        np.concatenate([p.block for p in parts]),
+        np.vstack([p.coded for p in kept]),
+        sum((p.point_type for p in kept), ()),
+        np.concatenate([p.block for p in kept]),
         dict(info or {}),
     )
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -16,11 +17,11 @@ from doe.designs.words import popcount, span, word_factors
 from doe.errors import UserError
 
 
-def _effective_length(word: int, defining: list[int]) -> int:
-    return min(popcount(word ^ d) for d in [0] + defining)
+def _effective_length(word: int, defining: Sequence[int]) -> int:
+    return min(popcount(word ^ d) for d in [0, *defining])
 
 
-def block_words(k: int, n_blocks: int, defining: list[int] = ()) -> tuple[list[int], str | None]:
+def block_words(k: int, n_blocks: int, defining: Sequence[int] = ()) -> tuple[list[int], str | None]:
     """b words (2^b = n_blocks) whose products are as long as possible, and a warning.
 
     The warning names the case where a two-factor interaction has to be confounded
@@ -33,14 +34,15 @@ def block_words(k: int, n_blocks: int, defining: list[int] = ()) -> tuple[list[i
     candidates = [w for w in range(1, 2**k) if popcount(w) >= 2 and w not in defining]
     candidates.sort(key=lambda w: (-_effective_length(w, defining), -popcount(w), w))
     candidates = candidates[:40]
-    best, best_score = None, None
+    best: tuple[int, ...] | None = None
+    best_score: tuple[int, ...] = ()
     for combo in itertools.combinations(candidates, b):
         words = span(combo)
         if len(words) != 2**b - 1 or any(w in defining for w in words):
             continue
         lengths = sorted(_effective_length(w, defining) for w in words)
         score = tuple(lengths)
-        if best_score is None or score > best_score:
+        if best is None or score > best_score:
             best, best_score = combo, score
     if best is None or best_score[0] < 2:
         raise UserError(f"{n_blocks} blocks would confound blocks with main effects of this "

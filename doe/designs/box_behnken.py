@@ -15,7 +15,7 @@ from doe.designs._base import CodedDesign, center_points, check_count, check_k, 
 from doe.designs.factorial import yates
 from doe.errors import UserError
 
-GROUPS = {
+GROUPS: dict[int, list[tuple[int, ...]]] = {
     3: [(0, 1), (0, 2), (1, 2)],
     4: [(0, 1), (2, 3), (0, 3), (1, 2), (0, 2), (1, 3)],
     5: [(0, 1), (0, 2), (2, 3), (3, 4), (1, 4), (0, 3), (0, 4), (1, 2), (1, 3), (2, 4)],

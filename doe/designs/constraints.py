@@ -80,7 +80,8 @@ def _linear(tokens, text, names):
 def parse_constraint(text: str, factors: Sequence) -> LinearConstraint:
     """Parse one constraint against numeric factors (``doe.coding.Factor``)."""
     names = [f.name for f in factors]
-    tokens, pos = [], 0
+    tokens: list[float | str] = []
+    pos = 0
     text = str(text)
     while pos < len(text):
         m = _TOKEN.match(text, pos)
@@ -93,7 +94,7 @@ def parse_constraint(text: str, factors: Sequence) -> LinearConstraint:
             tokens.append(float(m.group("num")))
         else:
             tokens.append(m.group("name") or m.group("op"))
-    ops = [t for t in tokens if t in ("<=", ">=", "<", ">")]
+    ops = [t for t in tokens if isinstance(t, str) and t in ("<=", ">=", "<", ">")]
     if len(ops) != 1:
         raise UserError(f"constraint {text!r}: needs exactly one of <=, >=, <, >")
     k = tokens.index(ops[0])
@@ -137,9 +138,9 @@ def vertices(constraints: Sequence[LinearConstraint], k: int, limit: int = 20_00
     Every choice of k active bounds/constraints is solved and kept when feasible: the
     extreme points a D-optimal design of a constrained region needs as candidates.
     """
-    a = [np.eye(k)[j] for j in range(k)] + [-np.eye(k)[j] for j in range(k)] + [np.asarray(c.coef) for c in constraints]
-    b = [1.0] * (2 * k) + [c.bound for c in constraints]
-    a, b = np.array(a), np.array(b)
+    a = np.array([np.eye(k)[j] for j in range(k)] + [-np.eye(k)[j] for j in range(k)]
+                 + [np.asarray(c.coef) for c in constraints])
+    b = np.array([1.0] * (2 * k) + [c.bound for c in constraints])
     if math.comb(len(a), k) > limit:
         return np.empty((0, k))
     found = []

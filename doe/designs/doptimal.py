@@ -67,7 +67,7 @@ def d_optimal(candidates: np.ndarray, terms: Sequence, runs: int, seed: int, sta
         value = _logdet(f[chosen])
         if value > best_value + 1e-12:
             best, best_value = chosen, value
-    if not np.isfinite(best_value):
+    if best is None or not np.isfinite(best_value):
         raise UserError("doptimal: no non-singular design found; add runs or candidate points")
     best = np.sort(best)
     info = {"log_det": float(best_value), "d_criterion": float(np.exp(best_value / p) / runs),

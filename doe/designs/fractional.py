@@ -173,17 +173,20 @@ def _best_combination(pool: Sequence[int], p: int, base: int, k: int, batch: int
     Vectorised over all combinations: the 2^p - 1 defining words of each choice are built
     by XOR, one subset at a time, and ranked by resolution, then word-length pattern.
     """
-    pool = np.asarray(pool, dtype=np.int64)
+    if len(pool) < p:
+        raise ValueError(f"a pool of {len(pool)} words has no choice of {p}")
+    words_of = np.asarray(pool, dtype=np.int64)
     table = np.array([popcount(w) for w in range(2**base)], dtype=np.int16)
     subset_bits = np.array([popcount(s) for s in range(2**p)], dtype=np.int16)
-    best_key, best_choice = None, None
-    combos = itertools.combinations(range(len(pool)), p)
+    best_key: tuple[int, ...] | None = None
+    best_choice: list[int] = []
+    combos = itertools.combinations(range(len(words_of)), p)
     while True:
         chunk = np.fromiter(itertools.chain.from_iterable(itertools.islice(combos, batch)), dtype=np.int64)
         if chunk.size == 0:
             break
         idx = chunk.reshape(-1, p)
-        words = pool[idx]                                   # m x p base words
+        words = words_of[idx]                                # m x p base words
         products = np.zeros((len(idx), 2**p), dtype=np.int64)
         for sub in range(1, 2**p):
             low = (sub & -sub).bit_length() - 1
@@ -231,18 +234,19 @@ def fractional(k: int, generators=None, resolution: int | None = None, runs: int
                 raise UserError(f"fractional: {runs} runs is a full factorial (or more) for {k} factors")
         elif resolution is not None:
             resolution = check_count(resolution, "fractional: resolution", 3)
-            p = None
+            reaching = None
             for trial in range(k - 2, 0, -1):
                 if 2 ** (k - trial) < k + 1:
                     continue
                 g, ex = search_generators(k, trial)
                 words = _signed_words([w | 1 << j for j, w, _ in g])
                 if (word_resolution(words) or 99) >= resolution:
-                    p = trial
+                    reaching = trial
                     break
-            if p is None:
+            if reaching is None:
                 raise UserError(f"fractional: no fraction of {k} factors reaches resolution {resolution}; "
                                 "use factorial2 (full factorial)")
+            p = reaching
         else:
             raise UserError("fractional: give generators (e.g. D=ABC) or resolution (e.g. 4) or runs")
         gens, exhaustive = search_generators(k, p)

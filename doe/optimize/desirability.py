@@ -73,9 +73,23 @@ class Goal:
             raise UserError(f"{where}: a range goal needs LOW:HIGH, e.g. {self.name}:range:55:60")
         if self.low is not None and self.high is not None and not self.low < self.high:
             raise UserError(f"{where}: LOW ({self.low:g}) must be below HIGH ({self.high:g})")
-        if self.goal == "target" and not (self.low < self.target < self.high):
-            raise UserError(f"{where}: target {self.target:g} is outside its limits "
-                            f"({self.low:g}, {self.high:g}); give LOW < TARGET < HIGH")
+        if self.goal == "target":
+            lo, t, hi = self._target_limits()
+            if not (lo < t < hi):
+                raise UserError(f"{where}: target {t:g} is outside its limits "
+                                f"({lo:g}, {hi:g}); give LOW < TARGET < HIGH")
+
+    def _limits(self) -> tuple[float, float]:
+        """(LOW, HIGH), or a clear error while they are still to be filled from the data."""
+        if self.low is None or self.high is None:
+            raise UserError(f"goal on {self.name}: limits not set")
+        return self.low, self.high
+
+    def _target_limits(self) -> tuple[float, float, float]:
+        lo, hi = self._limits()
+        if self.target is None:
+            raise UserError(f"goal on {self.name}: a target goal needs LOW:TARGET:HIGH")
+        return lo, self.target, hi
 
     @property
     def complete(self) -> bool:
@@ -98,16 +112,15 @@ class Goal:
         y = np.asarray(y, dtype=float)
         if self.goal == "none":
             return np.ones_like(y)
-        if not self.complete:
-            raise UserError(f"goal on {self.name}: limits not set")
-        lo, hi, s = self.low, self.high, self.weight
+        lo, hi = self._limits()
+        s = self.weight
         if self.goal == "max":
             return np.clip((y - lo) / (hi - lo), 0.0, 1.0) ** s
         if self.goal == "min":
             return np.clip((hi - y) / (hi - lo), 0.0, 1.0) ** s
         if self.goal == "range":
             return ((y >= lo) & (y <= hi)).astype(float)
-        t = self.target
+        t = self._target_limits()[1]
         up = np.clip((y - lo) / (t - lo), 0.0, 1.0) ** s
         down = np.clip((hi - y) / (hi - t), 0.0, 1.0) ** s
         return np.where(y <= t, up, down)
@@ -121,9 +134,10 @@ class Goal:
         y = np.asarray(y, dtype=float)
         if self.goal == "none":
             return np.zeros_like(y)
-        span = self.high - self.low
-        below = np.maximum(self.low - y, 0.0) / span
-        above = np.maximum(y - self.high, 0.0) / span
+        lo, hi = self._limits()
+        span = hi - lo
+        below = np.maximum(lo - y, 0.0) / span
+        above = np.maximum(y - hi, 0.0) / span
         if self.goal == "max":
             return below
         if self.goal == "min":
@@ -133,22 +147,24 @@ class Goal:
     def progress(self, y) -> np.ndarray:
         """Unclipped progress of a max/min goal, for breaking ties between ``d = 1`` points."""
         y = np.asarray(y, dtype=float)
+        if self.goal not in ("max", "min"):
+            return np.zeros_like(y)
+        lo, hi = self._limits()
         if self.goal == "max":
-            return (y - self.low) / (self.high - self.low)
-        if self.goal == "min":
-            return (self.high - y) / (self.high - self.low)
-        return np.zeros_like(y)
+            return (y - lo) / (hi - lo)
+        return (hi - y) / (hi - lo)
 
     def feasible(self, y) -> np.ndarray:
         """True where ``y`` meets the goal's limits (for the overlay plot)."""
         y = np.asarray(y, dtype=float)
         if self.goal == "none":
             return np.ones(y.shape, dtype=bool)
+        lo, hi = self._limits()
         if self.goal == "max":
-            return y >= self.low
+            return y >= lo
         if self.goal == "min":
-            return y <= self.high
-        return (y >= self.low) & (y <= self.high)
+            return y <= hi
+        return (y >= lo) & (y <= hi)
 
     def spec(self) -> str:
         """The spec text this goal was (or could be) given as."""

@@ -149,7 +149,8 @@ class Region:
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` seeded random points inside the region (rejection sampling)."""
-        got, tries = [], 0
+        got: list[np.ndarray] = []
+        tries = 0
         while sum(len(g) for g in got) < n and tries < 200:
             m = max(4 * n, 64)
             if self.radius is not None:

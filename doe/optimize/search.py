@@ -324,7 +324,8 @@ def _robust_pass(obj: _Objective, region: Region, points: np.ndarray, distinct_t
                  limit: int = 6) -> np.ndarray:
     """From up to ``limit`` distinct D = 1 points, maximise the robustness while every goal stays met."""
     cons = region.scipy_constraints() + obj.met_constraints()
-    out, seen = [], []
+    out: list[np.ndarray] = []
+    seen: list[np.ndarray] = []
     for x0 in points:
         if len(seen) >= limit or any(np.linalg.norm(x0 - y) <= distinct_tol for y in seen):
             continue
@@ -388,12 +389,12 @@ def optimize(models: Mapping[str, object], goals: Sequence[Goal], region: Region
         raise UserError("optimize: every goal is 'none'; give at least one max, min, target or range goal")
     rng = np.random.default_rng(seed)
     design = None if design_coded is None else np.atleast_2d(np.asarray(design_coded, dtype=float))
-    starts = []
+    start_sets = []
     if design is not None:
         uniq = np.unique(np.round(design, 12), axis=0)
-        starts.append(uniq[region.contains(uniq)])
-    starts.append(region.sample(n_random, rng))
-    starts = np.concatenate(starts) if starts else np.empty((0, region.k))
+        start_sets.append(uniq[region.contains(uniq)])
+    start_sets.append(region.sample(n_random, rng))
+    starts = np.concatenate(start_sets)
     if not len(starts):
         raise UserError("optimize: found no start point inside the region; check --bound and --constraint")
     found, D = _search(obj, region, starts, distinct_tol)
@@ -421,7 +422,7 @@ def optimize(models: Mapping[str, object], goals: Sequence[Goal], region: Region
     # below D = 1 the unclipped progress breaks ties, as before
     tie = np.where(met, np.round(rob, 3), obj.progress(found))
     order = np.lexsort((-margin, -tie, -np.round(D, 10)))
-    kept = []
+    kept: list[int] = []
     for i in order:
         if all(np.linalg.norm(found[i] - found[j]) > distinct_tol for j in kept):
             kept.append(i)

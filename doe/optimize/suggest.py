@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -27,6 +28,9 @@ from doe.coding import coded_name
 from doe.errors import UserError
 from doe.files import write_atomic
 from doe.optimize.desirability import Goal, overall_desirability
+
+if TYPE_CHECKING:  # annotations only: importing the GP module costs scipy at run time
+    from doe.optimize.gp import GPSurrogate
 
 
 @dataclass(frozen=True)
@@ -69,7 +73,7 @@ def _desirability(goals, ys: Mapping[str, np.ndarray]) -> np.ndarray:
     return overall_desirability(d, [g.importance for g in active])
 
 
-def expected_improvement(gps: Mapping[str, object], goals: Sequence[Goal], coded, best: float,
+def expected_improvement(gps: Mapping[str, GPSurrogate], goals: Sequence[Goal], coded, best: float,
                          n_mc: int = 256, seed: int = 0) -> np.ndarray:
     """Monte Carlo EI of the overall desirability at coded points (common random numbers)."""
     x = np.atleast_2d(coded)
@@ -85,7 +89,7 @@ def expected_improvement(gps: Mapping[str, object], goals: Sequence[Goal], coded
     return np.maximum(D - best, 0.0).mean(axis=1)
 
 
-def suggest_ei(gps: Mapping[str, object], goals: Sequence[Goal], region, observed: Mapping[str, np.ndarray],
+def suggest_ei(gps: Mapping[str, GPSurrogate], goals: Sequence[Goal], region, observed: Mapping[str, np.ndarray],
                n_runs: int, seed: int = 0, n_candidates: int = 1000, n_mc: int = 256,
                block: int = 2) -> Suggestion:
     """The next ``n_runs`` by greedy expected improvement of desirability.
@@ -99,7 +103,7 @@ def suggest_ei(gps: Mapping[str, object], goals: Sequence[Goal], region, observe
         raise UserError("suggest: give at least one --response goal other than none")
     rng = np.random.default_rng(seed)
     cand = region.sample(n_candidates, rng)
-    notes = []
+    notes: list[str] = []
     active = [_open_limits(g, gps[g.name], cand, np.asarray(observed[g.name], float), notes) for g in active]
     best = float(np.max(_desirability(active, {g.name: np.asarray(observed[g.name], float) for g in active})))
     gps = dict(gps)
@@ -127,7 +131,7 @@ def suggest_ei(gps: Mapping[str, object], goals: Sequence[Goal], region, observe
                       seed=seed, best_observed=best, notes=tuple(notes))
 
 
-def _open_limits(goal: Goal, gp, candidates, observed: np.ndarray, notes: list) -> Goal:
+def _open_limits(goal: Goal, gp: GPSurrogate, candidates, observed: np.ndarray, notes: list[str]) -> Goal:
     """A max (min) goal whose upper (lower) limit the best run already reaches, opened up.
 
     With Design-Expert's default limits (the observed range) the best run of a ``max``
@@ -136,12 +140,8 @@ def _open_limits(goal: Goal, gp, candidates, observed: np.ndarray, notes: list) 
     region, the best a run there may plausibly give, and a note says so.
     """
     lo, hi = float(np.min(observed)), float(np.max(observed))
-    if not ((goal.goal == "max" and goal.high is not None and goal.high <= hi)
-            or (goal.goal == "min" and goal.low is not None and goal.low >= lo)):
-        return goal
-    fr = gp.predict(np.atleast_2d(candidates))
-    pred, se = fr["pred"].to_numpy(), fr["se_fit"].to_numpy()
-    if goal.goal == "max":
+    if goal.goal == "max" and goal.high is not None and goal.high <= hi:
+        pred, se = _pred_se(gp, candidates)
         reach = float(np.max(pred + 1.96 * se))
         if reach <= goal.high:
             return goal
@@ -149,13 +149,21 @@ def _open_limits(goal: Goal, gp, candidates, observed: np.ndarray, notes: list) 
                      f"for the expected improvement the limit is {reach:.4g}, the GP's largest 95 % upper "
                      "bound over the region")
         return replace(goal, high=reach)
-    reach = float(np.min(pred - 1.96 * se))
-    if reach >= goal.low:
-        return goal
-    notes.append(f"{goal.name}: the best run ({lo:.4g}) already reaches the lower limit {goal.low:.4g}; "
-                 f"for the expected improvement the limit is {reach:.4g}, the GP's smallest 95 % lower "
-                 "bound over the region")
-    return replace(goal, low=reach)
+    if goal.goal == "min" and goal.low is not None and goal.low >= lo:
+        pred, se = _pred_se(gp, candidates)
+        reach = float(np.min(pred - 1.96 * se))
+        if reach >= goal.low:
+            return goal
+        notes.append(f"{goal.name}: the best run ({lo:.4g}) already reaches the lower limit {goal.low:.4g}; "
+                     f"for the expected improvement the limit is {reach:.4g}, the GP's smallest 95 % lower "
+                     "bound over the region")
+        return replace(goal, low=reach)
+    return goal
+
+
+def _pred_se(gp: GPSurrogate, candidates) -> tuple[np.ndarray, np.ndarray]:
+    fr = gp.predict(np.atleast_2d(candidates))
+    return fr["pred"].to_numpy(), fr["se_fit"].to_numpy()
 
 
 def axial_block(design_coded, factors, alpha="rotatable", n_center: int = 2, seed: int = 0,

@@ -9,10 +9,20 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import TYPE_CHECKING, Literal
 
 from doe.errors import UserError
 from graindoe.commands._options import choose_factors_cli
 from graindoe.commands._tables import path_text
+
+if TYPE_CHECKING:  # annotations only: the command imports what it runs lazily (`doe --help` stays fast)
+    import numpy as np
+    import pandas as pd
+
+    from doe.fit import RSMFit, Surface
+    from doe.optimize.gp import GPSurrogate
+
+    _Model = Surface | RSMFit | GPSurrogate
 
 
 # -- arguments --------------------------------------------------------------------------
@@ -125,8 +135,14 @@ class _Study:
         models_of = _model_choice(args, responses, model)
         specs = [s for s in args.factor if "=" in s and ":" not in s.partition("=")[0]]
         self.factor_goal_specs = [s for s in args.factor if s not in specs]
-        self.data, self.design, self.observed, self.notes, self.block = None, None, {}, [], None
-        self.models, self.fits, self.lack_of_fit = {}, {}, set()
+        self.data: pd.DataFrame | None = None
+        self.design: np.ndarray | None = None
+        self.observed: dict[str, tuple[float, float]] = {}
+        self.notes: list[str] = []
+        self.block: str | Literal[False] | None = None  # False: --no-block
+        self.models: dict[str, _Model] = {}
+        self.fits: dict[str, RSMFit] = {}
+        self.lack_of_fit: set[str] = set()
         if str(args.data).lower().endswith(".json"):
             surface = load_model(args.data)
             if specs:
@@ -466,21 +482,22 @@ def cmd_suggest(args) -> int:
     from doe.optimize.suggest import axial_block, suggest_ei, write_plan
 
     names = [s.split(":")[0].strip() for s in args.response]
+    study = _Study(args, names, model="none" if args.method == "axial" else "gp")
+    data = study.data
+    if data is None or study.design is None:
+        raise UserError("suggest needs the runs table, not a saved model")
     if args.method == "axial":
-        study = _Study(args, names, model="none")
-        if study.design is None:
-            raise UserError("suggest needs the runs table, not a saved model")
         sug = axial_block(study.design, study.factors, alpha=args.alpha, n_center=args.centers,
                           seed=args.seed, block=_next_block(study, args))
     else:
-        study = _Study(args, names, model="gp")
-        if study.data is None:
-            raise UserError("suggest needs the runs table, not a saved model")
+        from doe.optimize.gp import GPSurrogate
+
         goals = _goals(args.response, study)
-        observed = {g.name: study.data[g.name].to_numpy(float) for g in goals}
-        sug = suggest_ei(study.models, goals, study.region(args), observed, args.runs, seed=args.seed,
+        observed = {g.name: data[g.name].to_numpy(float) for g in goals}
+        gps = {r: m for r, m in study.models.items() if isinstance(m, GPSurrogate)}  # model="gp": all
+        sug = suggest_ei(gps, goals, study.region(args), observed, args.runs, seed=args.seed,
                          block=_next_block(study, args))
-    start = int(study.data["std_order"].max()) + 1 if "std_order" in study.data.columns else len(study.data) + 1
+    start = int(data["std_order"].max()) + 1 if "std_order" in data.columns else len(data) + 1
     frame = sug.to_frame(first_std_order=start)
     write_plan(args.out, frame)
     _notes(study, sug.notes)

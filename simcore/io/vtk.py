@@ -88,7 +88,7 @@ def write_particles(path, pos, radius, vel=None, species=None, ids=None, point_d
     (N) ints; point_data: extra {name: (N) or (N, 3) array}; time (s) stored as TimeValue."""
     pos = np.asarray(pos, dtype=float).reshape(-1, 3)
     n = pos.shape[0]
-    arrays = {"radius": np.asarray(radius, dtype=float).reshape(-1)}
+    arrays: dict[str, np.ndarray] = {"radius": np.asarray(radius, dtype=float).reshape(-1)}
     if vel is not None:
         arrays["velocity"] = np.asarray(vel, dtype=float).reshape(-1, 3)
     if species is not None:
@@ -123,7 +123,11 @@ def write_state(path, state, time=None, fmt="ascii") -> str:
 
 def write_walls(path, wallset, time=0.0, fmt="ascii") -> str:
     """Write every wall of a simcore WallSet at time (s) (moving walls in their pose at t)."""
-    points, polys, lines, poly_wall, line_wall = [], [[], []], [[], []], [], []
+    points: list[np.ndarray] = []
+    polys: list[list[int]] = [[], []]  # (offsets, connectivity), as VTK's <Polys>
+    lines: list[list[int]] = [[], []]
+    poly_wall: list[int] = []  # the wall of each polygon and line
+    line_wall: list[int] = []
     count = 0
     for k, (wall_polys, wall_lines) in enumerate(wallset.world_outlines(time)):
         for group, dest, tags in ((wall_polys, polys, poly_wall), (wall_lines, lines, line_wall)):

@@ -33,18 +33,15 @@ def single_sphere_vs_sphere(duration: float = 0.03):
     """(sphere sim, clump sim) after the same bounce: r 2 mm filled grain on a 17-degree
     steel plane, launched sideways with spin (seed 003 materials)."""
     r = 2e-3
-    sims = []
-    for cls in (Simulation, ClumpSimulation):
-        s = cls("seed003", seed=1)
+    sphere, clump = Simulation("seed003", seed=1), ClumpSimulation("seed003", seed=1)
+    for s in (sphere, clump):
         s.add_wall(Plane((0, 0, 0), (0, 0.3, 1), material="steel"))
-        if cls is Simulation:
-            s.add_particles([[0, 0, 0.004]], r, "filled_grain", vel=[[0.3, 0, -0.2]], omega=[[0, 5, 0]])
-        else:
-            s.add_clumps(single_sphere(r), [[0, 0, 0.004]], species="filled_grain", vel=[[0.3, 0, -0.2]],
-                         omega=[[0, 5, 0]])
+    sphere.add_particles([[0, 0, 0.004]], r, "filled_grain", vel=[[0.3, 0, -0.2]], omega=[[0, 5, 0]])
+    clump.add_clumps(single_sphere(r), [[0, 0, 0.004]], species="filled_grain", vel=[[0.3, 0, -0.2]],
+                     omega=[[0, 5, 0]])
+    for s in (sphere, clump):
         s.run(duration)
-        sims.append(s)
-    return sims
+    return [sphere, clump]
 
 
 def dumbbell_free_rotation(steps: int = 10_000):

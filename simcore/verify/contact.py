@@ -75,6 +75,9 @@ def _track(sim, overlap_of, max_steps):
 
 
 def _elastic_pair(a: Material, b: Material) -> float:
+    """E* of Hertz's theory; the checks' materials all carry elastic constants."""
+    if a.poisson_ratio is None or b.poisson_ratio is None:
+        raise ValueError(f"E* of {a.name} and {b.name} needs both Poisson ratios")
     return 1.0 / ((1 - a.poisson_ratio ** 2) / a.youngs_modulus + (1 - b.poisson_ratio ** 2) / b.youngs_modulus)
 
 
@@ -281,7 +284,7 @@ def heap_angle(mu_r: float, n: int = 1000, seed: int = 0) -> float:
     sim.add_species("bead", "bead")
     rate = 2000.0
     sim.add_factory(Factory((-3 * r, -3 * r, 0.05), (3 * r, 3 * r, 0.07),
-                            Feed("bead", rate, r, 0.03, velocity=(0, 0, -0.5)),
+                            (Feed("bead", rate, r, 0.03, velocity=(0, 0, -0.5)),),
                             stop=n / rate))
     sim.run(n / rate + 0.1)
     for _ in range(50):
@@ -293,13 +296,13 @@ def heap_angle(mu_r: float, n: int = 1000, seed: int = 0) -> float:
     big_r = np.percentile(rho, 95)
     edges = np.arange(0, big_r + 2 * r, 2 * r)
     ring = np.digitize(rho, edges)
-    centres, tops = [], []
+    ring_centres, ring_tops = [], []
     for k in range(1, len(edges)):
         sel = ring == k
         if np.count_nonzero(sel) >= 3:
-            centres.append(0.5 * (edges[k - 1] + edges[k]))
-            tops.append(p[sel, 2].max())
-    centres, tops = np.array(centres), np.array(tops)
+            ring_centres.append(0.5 * (edges[k - 1] + edges[k]))
+            ring_tops.append(p[sel, 2].max())
+    centres, tops = np.array(ring_centres), np.array(ring_tops)
     span = (centres > 0.2 * big_r) & (centres < 0.8 * big_r)
     return math.degrees(math.atan(-np.polyfit(centres[span], tops[span], 1)[0]))
 
