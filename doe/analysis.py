@@ -7,6 +7,7 @@ warnings a reviewer would raise. ``doe analyze`` and the report renderer use thi
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -48,8 +49,9 @@ class Analysis:
     data_source: str = ""
     transform_check: TransformCheck | None = None
 
-    def to_dict(self) -> dict:
-        out = self.fit.to_dict()
+    def to_dict(self, diagnostics_as=None) -> dict:
+        """The JSON object of ``doe analyze --json`` (``diagnostics_as``: see RSMFit.to_dict)."""
+        out = self.fit.to_dict(diagnostics_as)
         out["model"] = self.model
         if self.data_source:
             out["data"] = self.data_source
@@ -62,7 +64,32 @@ class Analysis:
         out["warnings"] = list(self.warnings)
         return out
 
+    def json_chunks(self):
+        """``json.dumps(self.to_dict(), allow_nan=False)`` as pieces of text, the per-run
+        rows written by doe.diagnostics.diagnostics_json (the same text, without a dict per
+        run: 100 000 runs took 2.3 s and 75 MB through dicts)."""
+        import json
+        import uuid
 
+        from doe.diagnostics import diagnostics_json
+
+        token = json.dumps(f"diagnostics-{uuid.uuid4().hex}")
+        text = json.dumps(self.to_dict(diagnostics_as=json.loads(token)), allow_nan=False, default=_json_default)
+        head, tail = text.split(token)
+        yield head
+        yield from diagnostics_json(self.fit.diagnostics())
+        yield tail
+
+
+def _json_default(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"not JSON serialisable: {type(v).__name__}")
+
+
+
+#: runs from which the analysis holds BLAS to one thread (see analyze)
+_ONE_THREAD_RUNS = 2000
 
 
 def summary_table(fs: FitSummary) -> pd.DataFrame:
@@ -106,8 +133,18 @@ def analyze(data: pd.DataFrame, response: str, factors: Sequence[Factor] | None 
     physical (LOW, HIGH), e.g. (0, 100) for a percentage: the fit summary then weighs
     the logit between them against the untransformed fit (``transform_check``).
     """
+    # One BLAS thread for a large table: its QRs and products are too thin to gain from a
+    # second thread, and OpenBLAS's idle threads spin (100 000 runs on the shared 2-core
+    # machine: 12.3 s CPU and 47 s wall with 2 threads, 4.1 s and 18 s with 1; see
+    # docs/analysis.md). Not for a small one: BLAS stays on one thread there anyway, and
+    # threadpoolctl's scan of the loaded libraries costs 0.04 s.
+    limit = contextlib.nullcontext()
+    if len(data) >= _ONE_THREAD_RUNS:
+        from threadpoolctl import threadpool_limits
+
+        limit = threadpool_limits(1, user_api="blas")
     # an overflow shows up as a non-finite fit, refused in one line below, not as numpy noise
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore"), limit:
         return _analyze(data, response, factors, model, block, reduce, alpha_out, transform,
                         ss_type, alpha, curvature, bounds)
 

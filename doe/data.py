@@ -14,6 +14,7 @@ import os
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -122,11 +123,15 @@ def _from_coded(df: pd.DataFrame, name: str) -> Factor:
     return Factor(name, float(f"{centre - slope:.10g}"), float(f"{centre + slope:.10g}"))
 
 
+def sidecar_path(path) -> Path:
+    """The plan's JSON sidecar beside its CSV: ``<file>.json`` (doe.plan writes it)."""
+    path = Path(path)
+    return path.with_name(path.name + ".json")
+
+
 def _sidecar_factors(df: pd.DataFrame) -> dict:
     """name -> (low, high, unit) from the plan's JSON sidecar (``<file>.json``, written by
     ``doe design``), if there is one."""
-    from doe.plan import sidecar_path
-
     src = df.attrs.get("source")
     if not src:
         return {}

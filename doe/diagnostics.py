@@ -15,6 +15,8 @@ errors: no run is flagged.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 
@@ -58,3 +60,49 @@ def run_diagnostics(fit, alpha: float = 0.05) -> pd.DataFrame:
         "dffits": dffits,
         "outlier": np.nan_to_num(np.abs(t), nan=0.0) > limit,
     })
+
+
+class _Null:
+    """Stands for a non-finite float in a %-format: its repr is JSON's null."""
+
+    def __repr__(self) -> str:
+        return "null"
+
+
+_NULL = _Null()
+
+
+def diagnostics_json(d: pd.DataFrame, chunk: int = 10000):
+    """``json.dumps(doe.jsonable.records(d))`` in pieces of text, a chunk of runs per
+    %-format (floats by ``repr``, as json writes them; non-finite ones as null)."""
+    cols = list(d.columns)
+    runs = d["run"].tolist()
+    if d["run"].dtype.kind not in "iu" and not all(type(v) is int for v in runs):
+        # labels: each encoded as json encodes it
+        from doe.jsonable import jsonable
+
+        runs = [json.dumps(jsonable(v)) for v in runs]
+    parts, columns = [], []
+    for c in cols:
+        if c == "run":
+            parts.append("%s")
+            columns.append(np.asarray(runs, dtype=object))
+        elif c == "outlier":
+            parts.append("%s")
+            columns.append(np.where(d[c].to_numpy(dtype=bool), "true", "false").astype(object))
+        else:
+            v = d[c].to_numpy(dtype=float)
+            o = v.astype(object)
+            o[~np.isfinite(v)] = _NULL
+            parts.append("%r")
+            columns.append(o)
+    row = "{" + ", ".join(f"{json.dumps(str(c))}: {p}" for c, p in zip(cols, parts)) + "}"
+    n = len(d)
+    yield "["
+    for s in range(0, n, chunk):
+        m = min(n, s + chunk) - s
+        table = np.empty((m, len(cols)), dtype=object)
+        for j, col in enumerate(columns):
+            table[:, j] = col[s:s + m]
+        yield (", " if s else "") + ", ".join([row] * m) % tuple(table.ravel())
+    yield "]"

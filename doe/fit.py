@@ -28,7 +28,7 @@ from doe.errors import UserError
 from doe.files import write_atomic
 from doe.jsonable import jsonable, records
 from doe.matrix import ALIAS_TOL, LeastSquares, effect_columns, pure_error_groups, pure_error_ss, term_columns
-from doe.terms import parents, resolve_model, term_name
+from doe.terms import model_matrix, parents, resolve_model, term_name
 from doe.transforms import NONE, Transform, parse_transform
 
 SS_TYPES = ("partial", "sequential")
@@ -211,15 +211,20 @@ class RSMFit:
         self.run_labels = list(run_labels)
         self.y = transform.forward(self.y_raw)
         self.n = self.y.size
-        T, slices, names = term_columns(self.coded, self.terms, self.factors)
-        self.term_names = ["Intercept"] + names
         fnames = [f.name for f in self.factors]
+        if any(f.categorical for f in self.factors):
+            T, slices, names = term_columns(self.coded, self.terms, self.factors)
+        else:  # one column per term, written straight into X below (no n x p copy)
+            T, slices = None, [slice(i, i + 1) for i in range(len(self.terms))]
+            names = [term_name(t, fnames) for t in self.terms]
+        n_terms = T.shape[1] if T is not None else len(self.terms)
+        self.term_names = ["Intercept"] + names
         groups = [ColumnGroup(term_name(t, fnames), "term", slice(1 + s.start, 1 + s.stop))
                   for t, s in zip(self.terms, slices)]
-        blocks = [np.empty((self.n, 0))]
+        blocks = []
         self.block_labels = list(block_labels) if block_labels is not None else None
         self.block_names: list = []
-        p0 = 1 + T.shape[1]
+        p0 = 1 + n_terms
         if self.block_labels is not None:
             B, levels = effect_columns(self.block_labels)
             if B.shape[1]:  # a single block is no block effect
@@ -232,10 +237,19 @@ class RSMFit:
             centre = np.all(np.abs(self.coded) < 1e-9, axis=1).astype(float)
             blocks.append(centre[:, None])
             groups.append(ColumnGroup("Curvature", "curvature", slice(p0, p0 + 1)))
-        self.X = np.column_stack([np.ones(self.n), T] + blocks)
+        p = 1 + n_terms + sum(b.shape[1] for b in blocks)
+        self.X = np.empty((self.n, p))
+        self.X[:, 0] = 1.0
+        if T is None:
+            model_matrix(self.coded, self.terms, intercept=False, out=self.X[:, 1:1 + n_terms])
+        else:
+            self.X[:, 1:1 + n_terms] = T
+        col = 1 + n_terms
+        for b in blocks:
+            self.X[:, col:col + b.shape[1]] = b
+            col += b.shape[1]
         self.groups = groups
-        self.p_model = 1 + T.shape[1]
-        p = self.X.shape[1]
+        self.p_model = 1 + n_terms
         col_names = self.term_names + [f"Block[{b}]" for b in self.block_names[:-1]] + \
             (["Curvature"] if self.curvature else [])
         if self.n < p:
@@ -246,7 +260,7 @@ class RSMFit:
         q, r = np.linalg.qr(self.X)
         # the rank decision on unit-length columns: |R_jj| / |x_j| is the part of column j
         # orthogonal to the columns before it, whatever its units (doe/matrix.py)
-        norms = np.linalg.norm(self.X, axis=0)
+        norms = np.sqrt(np.einsum("ij,ij->j", self.X, self.X))  # (no n x p temporary)
         with np.errstate(divide="ignore", invalid="ignore"):
             part = np.where(norms > 0, np.abs(np.diag(r)) / norms, 0.0)
         bad = np.flatnonzero(~(part > ALIAS_TOL))
@@ -259,7 +273,7 @@ class RSMFit:
         beta = np.linalg.solve(r, qty)
         rinv = np.linalg.solve(r, np.eye(p))
         self.xtx_inv = rinv @ rinv.T
-        self.leverage = np.sum(q ** 2, axis=1)
+        self.leverage = np.einsum("ij,ij->i", q, q)
         self.fitted = self.X @ beta
         self.residuals = self.y - self.fitted
         self.df_resid = self.n - p
@@ -376,8 +390,9 @@ class RSMFit:
         have = set(self.terms)
         return all(set(parents(t)) <= have for t in self.terms)
 
-    def to_dict(self) -> dict:
-        """The JSON object of ``doe analyze --json`` (NaN becomes None)."""
+    def to_dict(self, diagnostics_as=None) -> dict:
+        """The JSON object of ``doe analyze --json`` (NaN becomes None); ``diagnostics_as``:
+        a value to stand in for the per-run rows (``Analysis.json_chunks`` writes them)."""
         out = {
             "n": self.n, "response": self.response,
             "factors": [f.to_dict() for f in self.factors],
@@ -390,7 +405,7 @@ class RSMFit:
             "coefficients": records(self.coefficients()),
             "equation_coded": records(self.equation_coded()),
             "equation_actual": records(self.equation_actual()),
-            "diagnostics": records(self.diagnostics()),
+            "diagnostics": records(self.diagnostics()) if diagnostics_as is None else diagnostics_as,
         }
         if self.block_names:
             out["blocks"] = [str(b) for b in self.block_names]

@@ -24,6 +24,10 @@ from doe.jsonable import records
 from doe.matrix import LeastSquares, independent_columns
 from doe.terms import MODEL_ORDERS, model_matrix, model_terms
 
+#: runs per chunk when the runs are streamed through the QR: a 5 000-row chunk stays in
+#: cache (measured on 100 000 x 86, one BLAS thread: 0.19 s CPU, 0.35 s with 20 000 rows)
+_CHUNK = 5000
+
 LABELS = {"mean": "Mean", "linear": "Linear", "2fi": "2FI", "quadratic": "Quadratic", "cubic": "Cubic"}
 
 
@@ -69,7 +73,7 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
         A[:, -1] = y[start:stop]
         return A
 
-    ls = LeastSquares.streamed(rows, n, width_all)
+    ls = LeastSquares.streamed(rows, n, width_all, chunk=_CHUNK)
     # which columns can be estimated, greedily in order, decided on the compressed R
     estimable = set(independent_columns(ls.R[:, :-1]))
     seq, lof, summ = [], [], []
@@ -87,6 +91,11 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
     sst = float(np.sum((y - y.mean()) ** 2))
     ss_block = sst - prev_sse
     aliased_seen = False
+    # the orders whose columns are all estimable are leading blocks of the cubic's columns:
+    # their leverages and residuals come from one more pass over the runs (doe/matrix.py)
+    full = [nb + len(model_terms(order, k)) for order in MODEL_ORDERS]
+    full = [w for w in full if all(j < nb or j in estimable for j in range(w)) and n - w > 0]
+    nested = ls.nested_leverage_and_residuals(rows, full, chunk=_CHUNK)
     for order in MODEL_ORDERS:
         width = nb + len(model_terms(order, k))
         cols = [j for j in range(width) if j < nb or j in estimable]
@@ -119,7 +128,7 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
         stats_row = {"source": LABELS[order], "std_dev": np.nan, "r2": np.nan, "adj_r2": np.nan,
                      "pred_r2": np.nan, "press": np.nan, "aliased": aliased}
         if not aliased and df_res > 0:
-            stats_row.update(_order_stats(ls, rows, cols, nb, now, df_res, sst - ss_block))
+            stats_row.update(_order_stats(*nested[len(cols)], len(cols) - nb, now, df_res, sst - ss_block))
         summ.append(stats_row)
         prev_cols, prev_sse = cols, now
     seq.append({"source": "Residual", "ss": prev_sse, "df": n - len(prev_cols),
@@ -135,16 +144,15 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
                       pd.DataFrame(summ), suggested, alpha)
 
 
-def _order_stats(ls, rows, cols, nb, sse_now, df_res, total) -> dict:
+def _order_stats(h, e, df_model, sse_now, df_res, total) -> dict:
     """Std. Dev., R^2, Adj R^2, Pred R^2 and PRESS of one order, as fit_statistics gives them.
 
-    ``total``: Model + Residual SS (the corrected total less the blocks).
+    ``h``, ``e``: leverages and residuals of the order's fit; ``total``: Model + Residual SS
+    (the corrected total less the blocks).
     """
     sd = float(np.sqrt(sse_now / df_res))
-    h, e = ls.leverage_and_residuals(rows, cols)
     with np.errstate(divide="ignore", invalid="ignore"):
         press = float(np.sum((e / (1.0 - h)) ** 2)) if np.all(h < 1 - 1e-10) else float("nan")
-    df_model = len(cols) - nb
     if total > 0:
         r2 = 1.0 - sse_now / total
         adj = 1.0 - (sse_now / df_res) / (total / (df_model + df_res))

@@ -193,36 +193,61 @@ class LeastSquares:
                 self._cache[key] = float(r @ r)
         return self._cache[key]
 
-    def leverage_and_residuals(self, rows, cols, chunk: int = 20000) -> tuple[np.ndarray, np.ndarray]:
-        """Hat-matrix diagonal and residuals of y on the (full-rank) columns ``cols``.
+    def nested_leverage_and_residuals(self, rows, widths, chunk: int = 10000) -> dict:
+        """Hat-matrix diagonals and residuals of y on every leading block of columns at once.
 
-        ``rows(start, stop)`` gives rows of [X y]. The triangular factor of those columns
-        comes from the compressed R, so only a triangular solve per chunk of runs touches
-        all n rows.
+        ``widths``: numbers of leading columns of X (each block of full rank); returns
+        ``{w: (h, e)}``, w >= 1. The R of X's first w columns is the leading w x w block of R and
+        the first w entries of R's last column are Q_w'y, so with ``z = R^-T x_i`` (one
+        triangular solve per chunk of runs for the widest block) the leverage of run i
+        under the first w columns is the sum of z_1^2 .. z_w^2 and its fitted value
+        the sum of z_j (Q'y)_j up to w: cumulative sums, one pass for every order.
         """
-        cols = list(cols)
-        r = np.linalg.qr(self.R[:, cols], mode="r")
-        beta, *_ = np.linalg.lstsq(self.R[:, cols], self.R[:, -1], rcond=None)
-        h, e = np.empty(self.n), np.empty(self.n)
+        widths = sorted({int(w) for w in widths})
+        out = {w: (np.empty(self.n), np.empty(self.n)) for w in widths}
+        if not widths:
+            return out
+        top = widths[-1]
+        r, qty = self.R[:top, :top], self.R[:top, -1]
+        starts = [0] + widths[:-1]  # the sums over each block's new columns, then their running sums
         for s in range(0, self.n, chunk):
             block = rows(s, min(self.n, s + chunk))
-            z = np.linalg.solve(r.T, block[:, cols].T)
-            h[s:s + chunk] = np.einsum("ij,ij->j", z, z)
-            e[s:s + chunk] = block[:, -1] - block[:, cols] @ beta
-        return h, e
+            # a general solve of the triangular R' (scipy.linalg's triangular one is twice as
+            # fast but its import costs a small analysis more than this solve costs a large one)
+            z = np.linalg.solve(r.T, block[:, :top].T)
+            h = np.cumsum(np.add.reduceat(z * z, starts, axis=0), axis=0)
+            z *= qty[:, None]
+            fitted = np.cumsum(np.add.reduceat(z, starts, axis=0), axis=0)
+            for i, w in enumerate(widths):
+                out[w][0][s:s + chunk] = h[i]
+                out[w][1][s:s + chunk] = block[:, -1] - fitted[i]
+        return out
 
 
 def pure_error_groups(coded: np.ndarray, blocks: Sequence | None = None) -> np.ndarray:
-    """Group index per run: runs at identical settings (rounded to 1e-9) in the same block."""
+    """Group index per run: runs at identical settings (rounded to 1e-9) in the same block.
+
+    Groups are numbered in the lexicographic order of their (settings, block) rows, as
+    ``np.unique(rows, axis=0)`` numbers them; each column is first turned into integer
+    codes and the codes into one integer per run (mixed radix), so the grouping is a
+    1-D unique (a 2-D one sorts rows as Python-level records: 0.45 s on 100 000 runs).
+    """
     keys = np.round(np.asarray(coded, dtype=float), 9)
     if keys.ndim == 1:
         keys = keys[:, None]
+    cols = [np.unique(keys[:, j], return_inverse=True) for j in range(keys.shape[1])]
+    codes = [(inv.ravel(), len(u)) for u, inv in cols]
     if blocks is not None:
-        codes = np.unique(np.asarray([str(b) for b in blocks]), return_inverse=True)[1]
-        keys = np.column_stack([keys, codes.astype(float)])
-    if keys.shape[1] == 0:
+        u, inv = np.unique(np.asarray([str(b) for b in blocks]), return_inverse=True)
+        codes.append((inv.ravel(), len(u)))
+    if not codes:
         return np.zeros(keys.shape[0], dtype=int)
-    return np.unique(keys, axis=0, return_inverse=True)[1].ravel()
+    key = np.zeros(keys.shape[0], dtype=np.int64)
+    for inv, size in codes:
+        key = key * size + inv
+        # fewer runs than 2^31: renumber before the radix product could overflow int64
+        key = np.unique(key, return_inverse=True)[1].ravel().astype(np.int64)
+    return key
 
 
 def pure_error_ss(y: np.ndarray, groups: np.ndarray) -> tuple[float, int]:

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from doe.coding import Factor, check_not_reserved, check_unique, coded_name
+from doe.data import sidecar_path  # (kept in doe.data: reading a table must not import the designs)
 from doe.designs import DESIGNS, CodedDesign, _base
 from doe.designs.box_behnken import box_behnken
 from doe.designs.composite import ccd, general_rotary, orthogonal_rotational
@@ -414,11 +415,6 @@ def make_plan(design: str, factors: Sequence[Factor], *, center=None, replicates
 
 
 # -- files --------------------------------------------------------------------
-
-def sidecar_path(path) -> Path:
-    path = Path(path)
-    return path.with_name(path.name + ".json")
-
 
 def write_plan(plan: Plan, path) -> Path:
     """Write the plan CSV (run order) and its JSON sidecar, together and atomically."""

@@ -212,7 +212,7 @@ def boxcox_llf(lam: float, y: np.ndarray, X: np.ndarray, q: np.ndarray | None = 
 _GRID = np.linspace(-3.0, 3.0, 121)
 
 
-def _llf_grid(grid, y, q, batch: int = 24) -> np.ndarray:
+def _llf_grid(grid, y, q, batch: int = 8) -> np.ndarray:
     """boxcox_llf over a grid of lambdas, a batch of lambdas per matrix product."""
     n = y.size
     logy = np.log(y)
@@ -220,8 +220,12 @@ def _llf_grid(grid, y, q, batch: int = 24) -> np.ndarray:
     out = np.empty(len(grid))
     for s in range(0, len(grid), batch):
         lams = np.asarray(grid[s:s + batch], dtype=float)
+        zero = lams == 0
+        Z = np.outer(logy, lams)  # (y^lam - 1) / lam in place: no n x batch temporaries
         with np.errstate(over="ignore", invalid="ignore"):
-            Z = np.where(lams == 0, logy[:, None], np.expm1(np.outer(logy, lams)) / np.where(lams == 0, 1.0, lams))
+            np.expm1(Z, out=Z)
+            Z /= np.where(zero, 1.0, lams)
+        Z[:, zero] = logy[:, None]
         QZ = q.T @ Z
         zz = np.einsum("ij,ij->j", Z, Z)
         sse = zz - np.einsum("ij,ij->j", QZ, QZ)
@@ -232,36 +236,96 @@ def _llf_grid(grid, y, q, batch: int = 24) -> np.ndarray:
     return out
 
 
-def _golden_max(f, a: float, b: float, tol: float = 1e-9) -> float:
-    """Maximum of a unimodal f on [a, b] by golden-section search (to ``tol`` in x).
+def _brent_max(f, a: float, b: float, tol: float = 1e-9) -> float:
+    """Maximum of a unimodal f on [a, b] by Brent's method: parabolic steps through the
+    best three points, golden-section steps when a parabola would not shrink the bracket
+    (Brent 1973, ch. 5; scipy.optimize.fminbound's algorithm). About a dozen evaluations
+    where golden section alone needs 45 for the same ``tol``.
 
     Written out because scipy.optimize costs most of a small analysis' start-up time."""
-    g = (np.sqrt(5.0) - 1.0) / 2.0
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = f(c), f(d)
-    while b - a > tol:
-        if fc >= fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = f(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = f(d)
-    return float(0.5 * (a + b))
-
-
-def _bisect(f, a: float, b: float, tol: float = 1e-9) -> float:
-    """The root of f between a and b, where f changes sign once (bisection to ``tol``)."""
-    fa = f(a)
-    while b - a > tol:
+    g = 0.5 * (3.0 - np.sqrt(5.0))
+    sqrt_eps = np.sqrt(np.finfo(float).eps)
+    x = w = v = a + g * (b - a)
+    fx = fw = fv = -f(x)
+    d = e = 0.0
+    while True:
         m = 0.5 * (a + b)
-        fm = f(m)
-        if (fm < 0) == (fa < 0):
-            a, fa = m, fm
+        tol1 = sqrt_eps * abs(x) + tol / 3.0
+        tol2 = 2.0 * tol1
+        if abs(x - m) <= tol2 - 0.5 * (b - a):
+            return float(x)
+        golden = True
+        if abs(e) > tol1:  # the parabola through (x, fx), (w, fw), (v, fv)
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0:
+                p = -p
+            q = abs(q)
+            r, e = e, d
+            if abs(p) < abs(0.5 * q * r) and q * (a - x) < p < q * (b - x):
+                d = p / q
+                if (x + d) - a < tol2 or b - (x + d) < tol2:
+                    d = tol1 if x < m else -tol1
+                golden = False
+        if golden:
+            e = (b - x) if x < m else (a - x)
+            d = g * e
+        u = x + (d if abs(d) >= tol1 else (tol1 if d > 0 else -tol1))
+        fu = -f(u)
+        if fu <= fx:
+            if u < x:
+                b = x
+            else:
+                a = x
+            v, fv, w, fw, x, fx = w, fw, x, fx, u, fu
         else:
-            b = m
-    return float(0.5 * (a + b))
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, fv, w, fw = w, fw, u, fu
+            elif fu <= fv or v == x or v == w:
+                v, fv = u, fu
+
+
+def _brent_root(f, a: float, b: float, fa: float, fb: float, tol: float = 1e-9) -> float:
+    """The root of f in [a, b] (fa, fb of opposite signs) by Brent's method: inverse
+    quadratic or secant steps, bisection when they would not shrink the bracket (Brent
+    1973, ch. 4; the algorithm of scipy.optimize.brentq). Converges superlinearly where
+    bisection needs log2((b - a) / tol) evaluations."""
+    xpre, xcur, fpre, fcur = a, b, fa, fb
+    xblk = fblk = spre = scur = 0.0
+    for _ in range(200):
+        if fpre != 0 and fcur != 0 and (fpre < 0) != (fcur < 0):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = 0.5 * (tol + 4 * np.finfo(float).eps * abs(xcur))
+        sbis = 0.5 * (xblk - xcur)
+        if fcur == 0 or abs(sbis) < delta:
+            break
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # secant
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # inverse quadratic interpolation
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+                spre, scur = scur, stry
+            else:
+                spre = scur = sbis
+        else:
+            spre = scur = sbis
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
+        fcur = f(xcur)
+    return float(xcur)
 
 
 def boxcox_search(y, X, k: float = 0.0, level: float = 0.95, grid=_GRID, q=None) -> BoxCoxResult:
@@ -275,26 +339,58 @@ def boxcox_search(y, X, k: float = 0.0, level: float = 0.95, grid=_GRID, q=None)
     if q is None:
         q = np.linalg.qr(np.asarray(X, dtype=float))[0]
 
+    n = yk.size
+    logy = np.log(yk)
+    sum_log = float(np.sum(logy))
+
     def llf(lam):
-        return boxcox_llf(lam, yk, X, q)
+        """boxcox_llf with ln(y + k) computed once (the grid's formula: expm1)."""
+        z = logy if lam == 0 else np.expm1(lam * logy) / lam
+        qz = q.T @ z
+        zz = float(z @ z)
+        sse = zz - float(qz @ qz)
+        if sse < 1e-6 * zz:  # cancellation: take the residual itself
+            r = z - q @ qz
+            sse = float(r @ r)
+        return -0.5 * n * np.log(sse / n) + (lam - 1.0) * sum_log
 
     ll = _llf_grid(grid, yk, q)
     # ln SSE of the geometric-mean-scaled transform (Design-Expert's Box-Cox plot axis)
     # equals -2 llf / n + ln n
-    ln_sse = -2.0 * ll / yk.size + np.log(yk.size)
+    ln_sse = -2.0 * ll / n + np.log(n)
 
     i = int(np.argmax(ll))
     lo_b, hi_b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    lam_best = _golden_max(llf, lo_b, hi_b)
+    lam_best = _brent_max(llf, lo_b, hi_b)
     ll_best = llf(lam_best)
     cut = ll_best - 0.5 * chi2_ppf(level, 1)
 
     def f(lam):
         return llf(lam) - cut
 
-    # the profile llf is concave in lambda, so each side crosses the cut at most once
-    ci_low = _bisect(f, grid[0], lam_best) if f(grid[0]) < 0 else float(grid[0])
-    ci_high = _bisect(f, lam_best, grid[-1]) if f(grid[-1]) < 0 else float(grid[-1])
+    # the profile llf is concave in lambda, so each side crosses the cut at most once: the
+    # grid brackets the crossing to one step, Brent's method finds it inside that step
+    def crossing(side):
+        """The lambda on ``side`` (-1 low, +1 high) of lam_best where llf = cut, or the grid's end."""
+        pts = np.flatnonzero(grid < lam_best) if side < 0 else np.flatnonzero(grid > lam_best)
+        if not pts.size:
+            return float(lam_best)
+        end = pts[0] if side < 0 else pts[-1]
+        f_end = f(grid[end])
+        if not f_end < 0:
+            return float(grid[end])
+        a, fa, b, fb = float(grid[end]), f_end, float(lam_best), ll_best - cut
+        outside = pts[ll[pts] < cut]
+        if outside.size:  # the grid point nearest lam_best outside the interval, and its neighbour
+            far = int(outside[-1] if side < 0 else outside[0])
+            near = far + 1 if side < 0 else far - 1
+            inner = float(grid[near]) if near in pts else float(lam_best)
+            f_far, f_inner = f(grid[far]), f(inner)
+            if f_far < 0 <= f_inner:  # (else the grid's llf and llf differ in round-off there)
+                a, fa, b, fb = float(grid[far]), f_far, inner, f_inner
+        return _brent_root(f, a, b, fa, fb)
+
+    ci_low, ci_high = crossing(-1), crossing(+1)
     # as Design-Expert: the standard power inside the CI nearest the best lambda, else the best
     inside = [(abs(lam - lam_best), name) for lam, name in _STANDARD if ci_low <= lam <= ci_high]
     rec = min(inside)[1] if inside else f"power:{round(lam_best, 2):g}"

@@ -124,3 +124,52 @@ def test_analyze_auto_and_reduce_report():
     out = res.to_dict()
     assert out["fit_summary"][2]["source"] == "Quadratic"
     assert "model chosen by the fit summary: quadratic" in res.warnings
+
+
+def test_order_fits_from_one_qr_equal_separate_least_squares():
+    # the fit summary reads every order's fit from leading blocks of one QR (streamed in
+    # chunks); here each order is fitted on its own with numpy's lstsq and its own QR
+    from doe.fitsummary import fit_summary as fs_
+    from doe.matrix import LeastSquares
+    from doe.terms import MODEL_ORDERS, model_matrix, model_terms
+
+    rng = np.random.default_rng(3)
+    n, k = 230, 3
+    x = rng.uniform(-1, 1, (n, k))
+    x[:20] = x[20:40]  # replicates: pure error
+    y = 5 + x @ [1.0, -2.0, 0.5] + 1.5 * x[:, 0] ** 2 - x[:, 1] * x[:, 2] + rng.normal(0, 0.3, n)
+    block = np.repeat(["b1", "b2"], n // 2)
+    y = y + (block == "b2") * 0.7
+    X = model_matrix(x, model_terms("cubic", k))
+    B = (block == "b1").astype(float) * 2 - 1  # sum-to-zero block column, after the intercept
+    A = np.column_stack([X[:, :1], B, X[:, 1:], y])
+    ls = LeastSquares.streamed(lambda s, e: A[s:e], n, A.shape[1] - 1, chunk=37)
+    widths = [2 + len(model_terms(o, k)) for o in MODEL_ORDERS]
+    nested = ls.nested_leverage_and_residuals(lambda s, e: A[s:e], widths, chunk=41)
+    d = pd.DataFrame({"a": x[:, 0], "b": x[:, 1], "c": x[:, 2], "y": y, "blk": block})
+    factors = [Factor("a", -1, 1), Factor("b", -1, 1), Factor("c", -1, 1)]
+    stats_ = fs_(d, "y", factors, block="blk").model_stats.set_index("source")
+    for order, w in zip(MODEL_ORDERS, widths):
+        Xw = A[:, :w]
+        beta = np.linalg.lstsq(Xw, y, rcond=None)[0]
+        e = y - Xw @ beta
+        h = np.sum(np.linalg.qr(Xw)[0] ** 2, axis=1)
+        np.testing.assert_allclose(nested[w][0], h, rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(nested[w][1], e, rtol=1e-9, atol=1e-11)
+        press = float(np.sum((e / (1 - h)) ** 2))
+        label = {"mean": "Mean", "linear": "Linear", "2fi": "2FI", "quadratic": "Quadratic", "cubic": "Cubic"}[order]
+        assert stats_.loc[label, "press"] == pytest.approx(press, rel=1e-10)
+
+
+def test_pure_error_groups_equal_numpy_unique_rows():
+    from doe.matrix import pure_error_groups
+
+    rng = np.random.default_rng(8)
+    x = rng.integers(-2, 3, (500, 3)) * 0.5
+    x[::7, 1] = -0.0  # negative zero groups with zero
+    blocks = rng.choice(["x", "y", "z"], 500)
+    codes = np.unique(blocks, return_inverse=True)[1]
+    ref = np.unique(np.column_stack([np.round(x, 9), codes]), axis=0, return_inverse=True)[1].ravel()
+    np.testing.assert_array_equal(pure_error_groups(x, blocks), ref)
+    ref = np.unique(np.round(x, 9), axis=0, return_inverse=True)[1].ravel()
+    np.testing.assert_array_equal(pure_error_groups(x), ref)

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from graindoe.commands._options import (
     add_factor_option,
@@ -81,7 +82,9 @@ def run(args) -> int:
     if args.save:
         save_model(result.fit, args.save)
     if args.json:
-        print(json.dumps(result.to_dict(), allow_nan=False, default=_default))
+        for piece in result.json_chunks():
+            sys.stdout.write(piece)
+        sys.stdout.write("\n")
     else:
         print(analysis_text(result))
     return 0
