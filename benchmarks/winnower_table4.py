@@ -3,13 +3,14 @@ Screening System Based on DEM-CFD Coupled Rice Seed Testing Platform", MDPI, 202
 27 settings, model R_L beside the source's, Pearson r, RMSE and the first-order effects.
 
     python benchmarks/winnower_table4.py --air cfd [--calibrate] [--model dilute|dem]
+        [--cell-mm H] [--chamber-depth-mm D] [--seeds 1,2,3] [--only 3,4,8]
 
 ``--calibrate`` refits the model's two constants (splitter offset, unfilled density sd)
 by a grid search on runs 3, 6 and 16 only (the centre point, the highest and the lowest
 removal rate of the source) and prints them; the table then uses the values given by
 ``--offset`` and ``--sd`` (default: the calibrated constants of the chosen air).
-The model column is the mean of random seeds 1-3 at the source's feed, as the source's
-values are means of three repetitions.
+The model column is the mean of random seeds 1-3 (``--seeds``) at the source's feed, as
+the source's values are means of three repetitions.
 """
 
 from __future__ import annotations
@@ -79,10 +80,16 @@ def main(argv=None):
     ap.add_argument("--offset", type=float, default=None, help="splitter offset, m")
     ap.add_argument("--sd", type=float, default=None, help="unfilled density sd")
     ap.add_argument("--cell-mm", type=float, default=None)
+    ap.add_argument("--chamber-depth-mm", type=float, default=None, help="> 0: the 3-D chamber (air cfd)")
+    ap.add_argument("--seeds", default="1,2,3", help="random seeds of each row, comma-separated")
+    ap.add_argument("--only", default="", help="run orders to compute (comma-separated; default all 27)")
     a = ap.parse_args(argv)
     rows = table4()
+    seeds = [int(x) for x in a.seeds.split(",")]
     if a.cell_mm is not None:
         GRID["cfd_cell_mm"] = a.cell_mm
+    if a.chamber_depth_mm is not None:
+        GRID["chamber_depth_mm"] = a.chamber_depth_mm
     t0 = time.process_time()
     if a.calibrate:
         err, sd, off, pred = calibrate(rows, a.air)
@@ -99,17 +106,23 @@ def main(argv=None):
     run = run_winnower_dem if a.model == "dem" else run_winnower
     model, loss = [], []
     t1 = time.process_time()
-    print("| run | width mm | air m/s | horiz. mm | vert. mm | source R_L % | model R_L % (seeds 1-3) | "
+    print(f"| run | width mm | air m/s | horiz. mm | vert. mm | source R_L % | model R_L % (seeds {a.seeds}) | "
           "filled in outlet 2 % |")
     print("|---|---|---|---|---|---|---|---|")
+    if a.only:
+        keep = {int(x) for x in a.only.split(",")}
+        rows = [r for r in rows if int(r["run_order"]) in keep]
     for r in rows:
-        res = [run(WinnowerParams.from_plan(plan(r, a.air, model=a.model, **extra)), seed=s) for s in (1, 2, 3)]
+        res = [run(WinnowerParams.from_plan(plan(r, a.air, model=a.model, **extra)), seed=s) for s in seeds]
         model.append(float(np.mean([x.removal_rate for x in res])))
         loss.append(float(np.mean([x.filled_loss for x in res])))
         print(f"| {r['run_order']} | {r['width']} | {r['air_speed']} | {r['h_dist']} | {r['v_dist']} | "
               f"{r['removal_rate']} | {model[-1]:.1f} | {loss[-1]:.2f} |", flush=True)
     src = np.array([float(r["removal_rate"]) for r in rows])
     mod = np.array(model)
+    if len(rows) < 27:
+        print(f"CPU: {time.process_time() - t1:.1f} s ({len(rows)} rows of 27: no r, RMSE or effects)")
+        return
     eff = effects(rows, mod)
     centre = [x for x, r in zip(loss, rows) if all(r[f + "_coded"] == "0" for f in SOURCE_EFFECTS)]
     print(f"\nPearson r = {np.corrcoef(src, mod)[0, 1]:.3f}, RMSE = {np.sqrt(np.mean((src - mod) ** 2)):.1f} "

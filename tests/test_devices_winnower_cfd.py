@@ -81,3 +81,79 @@ def test_bad_input(kw, words):
 def test_bad_plan_value():
     with pytest.raises(SimcoreInputError, match="air"):
         simulate({"air": "fluent"}, 0)
+
+
+def _tiny_3d():
+    # 10 x 6 x 8 cells: a 3-D chamber cheap enough for a test, the inlet exactly 2 x 4 cells
+    return wc.Chamber(section_width=0.04, air_speed=6.0, length=0.2, floor=0.06, roof=0.06, cell=0.02,
+                      across=0.3, cell_across=0.0375)
+
+
+def test_3d_chamber_keeps_the_inlet_flux_and_maps_to_the_device_frame(tmp_path):
+    ch = _tiny_3d()
+    solver, _, _ = wc.plane_field(ch, tmp_path)
+    assert solver.domain.shape == (10, 6, 8)
+    # mass conservation: the inlet is section_width x depth (0.04 x 0.15 m), centred across
+    assert abs(-solver.flux("x-") - 6.0 * 0.04 * 0.15) < 1e-9
+    assert abs(solver.flux("x+") - 6.0 * 0.04 * 0.15) < 1e-6
+    air = wc.to_device_frame(solver, ch.depth)
+    # device frame: x along the jet, y across (the inlet spans |y| < 75 mm), z up; so the
+    # first cell's air blows along +x in front of the inlet and not beside it (|y| 130 mm) nor above it (z 50 mm)
+    front, beside, above = air.velocity_at(np.array([[0.01, 0.0, 0.0], [0.01, 0.13, 0.0], [0.01, 0.0, 0.05]]))
+    assert front[0] > 3.0 and abs(front[1]) < 0.5 and abs(front[2]) < 0.5
+    assert beside[0] < 0.3 * front[0] and above[0] < 0.3 * front[0]
+    # the solver's own interpolation at the same points (solver axes: x, z_device, y_device)
+    ref = solver.velocity_at(np.array([[0.03, 0.0, 0.0]]))[0]
+    got = air.velocity_at(np.array([[0.03, 0.0, 0.0]]))[0]
+    np.testing.assert_allclose(got[[0, 2, 1]], ref, atol=0.35 * np.abs(ref).max())
+
+
+def test_3d_chamber_shallower_than_the_inlet_is_refused():
+    with pytest.raises(SimcoreInputError, match="shallower"):
+        WinnowerParams(air="cfd", chamber_depth=0.1)
+
+
+def test_vtk_dir_writes_the_air_in_the_grains_frame(cache, tmp_path):
+    import xml.etree.ElementTree as ET
+
+    p = _light(unfilled_rate=40.0)
+    run_winnower(p, seed=1, vtk_dir=tmp_path, vtk_every=0.25)
+    assert (tmp_path / "winnower_particles.pvd").exists()
+    root = ET.parse(tmp_path / "winnower_air.vtr").getroot()
+    arrays = {a.get("Name"): np.array(a.text.split(), dtype=float) for a in root.iter("DataArray")}
+    # coordinates in the grains' frame: x 0..length, y across the depth, z up to the roof
+    assert arrays["x"][0] == 0.0 and arrays["x"][-1] == pytest.approx(p.chamber_length)
+    assert arrays["y"][[0, -1]] == pytest.approx([-0.075, 0.075])
+    assert arrays["z"][[0, -1]] == pytest.approx([-p.splitter_depth, p.chamber_roof])
+    # the velocity the grains fly through (GriddedAir, another code path), x fastest
+    g = wc.chamber_air(p.chamber())
+    nx, nz = arrays["x"].size - 1, arrays["z"].size - 1
+    vel = arrays["velocity"].reshape(nz, 1, nx, 3)
+    np.testing.assert_allclose(vel[:, 0, :, :], np.transpose(g.uvw[:, 0, :, :], (1, 0, 2)), atol=1e-7)
+
+
+def test_drawing_the_air_onto_axes():
+    # a solid-body rotation u = (-b, a): speed = radius, streamlines are circles
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from simcore.fluid.io import draw_speed_streamlines
+
+    xa, xb = np.linspace(-1, 1, 21), np.linspace(-1, 1, 11)
+    A, B = np.meshgrid(xa, xb)
+    fig, ax = plt.subplots()
+    im = draw_speed_streamlines(ax, xa, xb, -B, A, colorbar=False)
+    np.testing.assert_allclose(np.asarray(im.get_array()).reshape(B.shape), np.sqrt(A ** 2 + B ** 2))
+    assert len(ax.collections) >= 2          # the mesh and the streamlines
+    with pytest.raises(SimcoreInputError, match="do not match"):
+        draw_speed_streamlines(ax, xa, xb, A.T, B.T)
+    plt.close(fig)
+
+
+def test_device_picture_on_computed_air(cache, tmp_path):
+    from simcore.devices.winnower import render_png
+
+    path = render_png(_light(unfilled_rate=40.0), tmp_path / "w.png", seed=1)
+    assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"

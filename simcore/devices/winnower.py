@@ -118,7 +118,8 @@ def run_winnower(params: WinnowerParams | Mapping | None = None, seed: int = 0,
     """Run the winnower. ``params``: WinnowerParams or a plan mapping; ``seed`` fixes the
     feed, the grain scatter and the turbulence. ``air`` overrides the air field.
     ``vtk_dir``: write ParaView snapshots of the grains every ``vtk_every`` s there
-    (``winnower_particles_*.vtp`` and ``winnower_particles.pvd``)."""
+    (``winnower_particles_*.vtp`` and ``winnower_particles.pvd``), and with air = "cfd"
+    the computed air beside them (``winnower_air.vtr``, same frame)."""
     p = DEVICE.coerce(params)
     seed = check_seed("winnower", seed)
     rng = np.random.default_rng(seed)
@@ -153,6 +154,11 @@ def _snapshots(folder, every, t_end, species, t0, pos, vel, radius, mass, dfac, 
     if not every > 0:
         raise SimcoreInputError(f"winnower vtk_every must be > 0 s, got {every!r}")
     os.makedirs(folder, exist_ok=True)
+    if p.air == "cfd" and p.air_speed > 0 and not p.air_csv:
+        from simcore.devices.winnower_chamber import plane_field
+        from simcore.fluid.io import write_vtr
+        # the computed air beside the grains, in their frame (solver y, z = device z, y)
+        write_vtr(plane_field(p.chamber())[0], os.path.join(folder, "winnower_air.vtr"), axes=(0, 2, 1))
     entries = []
     for k, ts in enumerate(np.arange(every, t_end + 1e-12, every)):
         sel = np.flatnonzero(t0 <= ts)
@@ -199,24 +205,32 @@ def trajectories(result: WinnowerResult, per_species: int = 30, n_times: int = 4
 
 def _draw(res: WinnowerResult):
     """Side view (x-z): paths of some grains and where all grains landed, coloured by
-    species, over the mean air speed. ``render_png(params, path, seed)`` draws the dilute
-    flight of those params (the paths are re-flown without contacts in any case)."""
+    species, over the mean air (speed and streamlines in the jet's centre plane y = 0:
+    the computed field's cells for air = "cfd", the jet or CSV field sampled otherwise).
+    ``render_png(params, path, seed)`` draws the dilute flight of those params (the
+    paths are re-flown without contacts in any case)."""
+    from simcore.fluid.io import draw_field, draw_speed_streamlines
+
     p = res.params
     x_far = min(p.device_length, float(np.max(res.final_pos[:, 0])) + 0.05)
     xs = np.linspace(-0.02, max(x_far, p.horizontal_distance + p.splitter_offset + 0.05), 160)
     zs = np.linspace(-p.splitter_depth - 0.02, p.vertical_distance + 0.03, 80)
-    if p.air_csv:
-        mean_air = GriddedAir.from_csv(p.air_csv)
-    elif p.air == "cfd" and p.air_speed > 0:
-        from simcore.devices.winnower_chamber import chamber_air
-        mean_air = chamber_air(p.chamber())
-    else:
-        mean_air = RectangularJet(exit_speed=p.air_speed, slot_h=p.section_width, slot_w=p.outlet_depth)
-    grid = np.array([[x, 0.0, z] for z in zs for x in xs])
-    speed = np.linalg.norm(mean_air.velocity_at(grid), axis=1).reshape(len(zs), len(xs))
     fig, ax = figure(figsize=(8, 4), dpi=110)
-    cs = ax.contourf(xs * 1e3, zs * 1e3, speed, levels=12, cmap="Blues")
-    fig.colorbar(cs, ax=ax, label="mean air speed / m s$^{-1}$")
+    label = "mean air speed / m s$^{-1}$"
+    if p.air == "cfd" and p.air_speed > 0 and not p.air_csv:
+        from simcore.devices.winnower_chamber import plane_field
+        # the solver's x-y plane is the device's x-z plane; its middle layer across is y = 0
+        draw_field(ax, plane_field(p.chamber())[0], "xy", scale=1e3, cmap="Blues", line_colour="#4060a0",
+                   label=label)
+        xs = xs[xs <= p.chamber_length]
+    else:
+        mean_air = (GriddedAir.from_csv(p.air_csv) if p.air_csv else
+                    RectangularJet(exit_speed=p.air_speed, slot_h=p.section_width, slot_w=p.outlet_depth))
+        grid = np.array([[x, 0.0, z] for z in zs for x in xs])
+        v = mean_air.velocity_at(grid)
+        draw_speed_streamlines(ax, xs * 1e3, zs * 1e3, v[:, 0].reshape(len(zs), len(xs)),
+                               v[:, 2].reshape(len(zs), len(xs)), cmap="Blues", line_colour="#4060a0",
+                               streamlines=p.air_speed > 0 or bool(p.air_csv), label=label)
     pick, paths = trajectories(res)
     colours = {FILLED: "#c08020", UNFILLED: "#d02020"}
     for k, path_k in zip(pick, paths):
@@ -230,6 +244,8 @@ def _draw(res: WinnowerResult):
     ax.plot([xs_edge, xs_edge], [-p.splitter_depth * 1e3, zs[0] * 1e3], "k-", lw=2)
     ax.plot([p.horizontal_distance * 1e3], [p.vertical_distance * 1e3], "kv", ms=8,
             label="drop port")
+    ax.set_xlim(xs[0] * 1e3, xs[-1] * 1e3)
+    ax.set_ylim(zs[0] * 1e3, zs[-1] * 1e3)
     ax.set_xlabel("x / mm (along the jet)")
     ax.set_ylabel("z / mm")
     ax.set_title(f"winnower: removal rate {res.removal_rate:.1f} %, seed {res.seed}")

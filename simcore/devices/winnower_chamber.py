@@ -52,6 +52,10 @@ class Chamber:
     roof: float = 0.15
     length: float = 1.0
     cell: float = 0.005
+    # 0: the plane flow (one cell across); > 0: a 3-D chamber this deep across y, the
+    # air inlet (depth x section_width) centred in it, cells of cell_across along y
+    across: float = 0.0
+    cell_across: float = 0.02
 
     def check(self) -> None:
         if not self.air_speed > 0:
@@ -60,6 +64,10 @@ class Chamber:
             raise SimcoreInputError(
                 f"winnower section_width {self.section_width:g} m does not fit between the collection plane "
                 f"{self.floor:g} m below and the roof {self.roof:g} m above the jet centre")
+        if self.across and self.across < self.depth:
+            raise SimcoreInputError(
+                f"winnower chamber_depth {self.across * 1e3:g} mm is shallower than the air inlet's depth "
+                f"{self.depth * 1e3:g} mm (outlet_depth); use 0 for the plane chamber or at least the inlet's depth")
         n = round(self.section_width / self.cell)
         if n < 2:
             raise SimcoreInputError(
@@ -75,9 +83,16 @@ class Chamber:
         h = self.cell
         nx = max(2, round(self.length / h))
         nz = max(2, round((self.floor + self.roof) / h))
-        d = Domain((0.0, -self.floor, 0.0), (nx * h, -self.floor + nz * h, self.depth), (nx, nz, 1))
         a = 0.5 * self.section_width
-        d.inlet("x-", (self.air_speed, 0.0, 0.0), lo=(0.0, -a, 0.0), hi=(0.0, a, self.depth))
+        if not self.across:
+            b = 0.5 * self.depth
+            d = Domain((0.0, -self.floor, -b), (nx * h, -self.floor + nz * h, b), (nx, nz, 1))
+            d.inlet("x-", (self.air_speed, 0.0, 0.0), lo=(0.0, -a, -b), hi=(0.0, a, b))
+        else:
+            ny = max(2, round(self.across / self.cell_across))
+            half, b = 0.5 * self.across, 0.5 * self.depth
+            d = Domain((0.0, -self.floor, -half), (nx * h, -self.floor + nz * h, half), (nx, nz, ny))
+            d.inlet("x-", (self.air_speed, 0.0, 0.0), lo=(0.0, -a, -b), hi=(0.0, a, b))
         d.side("x+", "outlet")
         return d
 
@@ -123,15 +138,21 @@ def plane_field(chamber: Chamber, cache_dir=None):
 
 
 def to_device_frame(solver, depth: float, drag: DragLaw | None = None, turbulence=None) -> GriddedAir:
-    """The plane field as a GriddedAir in the device's frame (x, y across, z up)."""
+    """The field as a GriddedAir in the device's frame (x, y across, z up): the solver's
+    (x, y, z) are the device's (x, z, y). A plane field is repeated over ``depth``."""
     d = solver.domain
-    c = solver.cell_velocity()[:, :, 0, :]          # (nx, nz_dev, 3) in solver axes
-    uvw = np.zeros((c.shape[0], 2, c.shape[1], 3))
-    uvw[:, :, :, 0] = c[:, None, :, 0]
-    uvw[:, :, :, 2] = c[:, None, :, 1]
-    origin = (float(d.lo[0] + 0.5 * d.h[0]), -0.5 * depth, float(d.lo[1] + 0.5 * d.h[1]))
-    return GriddedAir(origin=origin, spacing=(float(d.h[0]), float(depth), float(d.h[1])), uvw=uvw,
-                      drag=drag or DragLaw(), turbulence=turbulence)
+    c = solver.cell_velocity()                      # (nx, nz_dev, ny_dev, 3) in solver axes
+    if d.shape[2] == 1:
+        uvw = np.zeros((c.shape[0], 2, c.shape[1], 3))
+        uvw[:, :, :, 0] = c[:, None, :, 0, 0]
+        uvw[:, :, :, 2] = c[:, None, :, 0, 1]
+        origin = (float(d.lo[0] + 0.5 * d.h[0]), -0.5 * depth, float(d.lo[1] + 0.5 * d.h[1]))
+        spacing = (float(d.h[0]), float(depth), float(d.h[1]))
+    else:
+        uvw = np.ascontiguousarray(np.transpose(c, (0, 2, 1, 3))[..., [0, 2, 1]])
+        origin = tuple(float(d.lo[a] + 0.5 * d.h[a]) for a in (0, 2, 1))
+        spacing = tuple(float(d.h[a]) for a in (0, 2, 1))
+    return GriddedAir(origin=origin, spacing=spacing, uvw=uvw, drag=drag or DragLaw(), turbulence=turbulence)
 
 
 def chamber_air(chamber: Chamber, drag: DragLaw | None = None, turbulence=None, cache_dir=None) -> GriddedAir:

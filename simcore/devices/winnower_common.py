@@ -85,6 +85,11 @@ class WinnowerParams(DeviceParams):
                                  plan="chamber_roof_mm", scale=1e-3, source="not given")
     chamber_length: float = number(1.0, "m", 0.2, 5.0, "back wall to air outlet (air = cfd)",
                                    plan="chamber_length_mm", scale=1e-3, source="not given")
+    chamber_depth: float = number(0.0, "m", 0.0, 2.0, "0: plane chamber air (one cell across); > 0: 3-D chamber "
+                                  "this deep across the jet, the air inlet centred in it (air = cfd)",
+                                  plan="chamber_depth_mm", scale=1e-3, source="not given")
+    cfd_cell_across: float = number(0.02, "m", 0.002, 0.1, "grid cell across the jet of the 3-D chamber air",
+                                    plan="cfd_cell_across_mm", scale=1e-3)
     dt: float = number(5e-4, "s", 1e-6, 5e-3, "step of the dilute flight (an unfilled grain relaxes in ~20 ms)")
     preset: str = choice("full", ("full", "quick"), "`full`: the source's 3 s of feed; `quick`: 0.5 s of it",
                          plan="preset")
@@ -116,7 +121,7 @@ class WinnowerParams(DeviceParams):
         from simcore.devices.winnower_chamber import Chamber
         return Chamber(section_width=self.section_width, air_speed=self.air_speed, depth=self.outlet_depth,
                        floor=self.splitter_depth, roof=self.chamber_roof, length=self.chamber_length,
-                       cell=self.cfd_cell)
+                       cell=self.cfd_cell, across=self.chamber_depth, cell_across=self.cfd_cell_across)
 
     @property
     def feed_duration(self) -> float:
