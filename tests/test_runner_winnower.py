@@ -16,8 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_quick_winnower_study_end_to_end(tmp_path):
+    main = load_study(ROOT / "experiments" / "studies" / "winnower_bbd.toml")
+    # the main job as shipped: the source's means of three repetitions (its section 2.5)
+    assert main.repetitions == 3 and main.fixed["model"] == "dilute"
     study = load_study(ROOT / "experiments" / "studies" / "winnower_bbd_quick.toml")
     assert study.repetitions == 3  # as shipped; one run per point here keeps CI in its budget
+    assert study.fixed["model"] == main.fixed["model"]
     study = replace(study, repetitions=1)  # (repetitions: tests/test_reliability_study.py)
     result = run_study(study, runs_root=tmp_path, workers=2, progress=False)
     assert result.summary.done == 27 and result.summary.failed == 0

@@ -77,7 +77,11 @@ def draw_speed_streamlines(ax, xa, xb, ua, ub, cmap: str = "viridis", streamline
     speed = np.hypot(ua, ub)
     im = ax.pcolormesh(xa, xb, speed, shading="nearest", cmap=cmap)
     if streamlines and speed.max() > 0 and xa.size > 1 and xb.size > 1:
-        ax.streamplot(xa, xb, ua, ub, color=line_colour, linewidth=0.6, density=density, arrowsize=0.6)
+        # no streamlines through still air (below 1 % of the peak speed): they would only
+        # show the direction of round-off
+        still = speed < 0.01 * speed.max()
+        ax.streamplot(xa, xb, np.ma.masked_where(still, ua), np.ma.masked_where(still, ub), color=line_colour,
+                      linewidth=0.6, density=density, arrowsize=0.6)
     if colorbar:
         ax.figure.colorbar(im, ax=ax, label=label)
     return im
