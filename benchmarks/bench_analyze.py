@@ -1,28 +1,40 @@
 """Time and peak memory of ``doe analyze`` on a large runs table (issue 13: 100 000 runs x 6 factors).
 
-    python benchmarks/bench_analyze.py [--runs 100000] [--factors 6] [--json] [--code DIR]
+    python benchmarks/bench_analyze.py [--runs 100000] [--factors 6] [--repeat 3] [--base DIR]
+        [--small] [--json-only | --text-only]
 
 Writes a seeded runs table (a quadratic surface plus noise, 10 % of the runs repeated
 so there is pure error) to a temporary CSV and runs ``python -m graindoe analyze`` on it
-in a child process, as a user would; prints the wall time and the child's peak resident
-memory (``ru_maxrss``) and CPU time (the wall time on a shared machine varies; the CPU
-time less so). ``--code DIR`` runs the same command against another checkout
-of the toolkit (e.g. ``git worktree add /tmp/old <commit>``) for an old-vs-new figure;
-the child then imports ``graindoe`` (or, for commits before the CLI moved, ``doe``) from DIR.
+(the full quadratic, the fit summary, Box-Cox, diagnostics; text and ``--json``) in a
+child process, as a user would. Prints, per case, the best of ``--repeat`` runs of the
+child's CPU time (user + system: the wall time on a shared machine says more about the
+other jobs than about this one), its wall time and its peak resident memory
+(``ru_maxrss``).
+
+``--base DIR`` runs the same commands against another checkout of the toolkit in the
+same session, interleaved with this one (old, new, old, new, ...), so both see the same
+machine load: e.g. ``git worktree add /tmp/old <commit>`` then ``--base /tmp/old``.
+``--small`` adds the source's Table 4 (27 runs, experiments/data/winnower_table4.csv) and
+``doe --help``: start-up cost, where imports dominate.
+
+Each child compiles the project's modules once into its own bytecode cache (a user's
+install has one; this project's shell sets PYTHONDONTWRITEBYTECODE, which would charge
+every run ~0.06 s of compiling). The goals are in the issue and in docs/analysis.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import resource
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+
+HERE = Path(__file__).resolve().parents[1]
+TABLE4 = HERE / "experiments" / "data" / "winnower_table4.csv"
 
 
 def make_table(path: Path, runs: int, k: int, seed: int = 0) -> None:
@@ -37,39 +49,70 @@ def make_table(path: Path, runs: int, k: int, seed: int = 0) -> None:
         np.savetxt(fh, np.column_stack([x, y]), delimiter=",", fmt="%.10g")
 
 
-def run_once(csv: Path, code: Path, json_out: bool) -> tuple[float, float, float]:
+def run_once(args: list[str], code: Path, cache: Path) -> tuple[float, float, float]:
+    """(CPU s, wall s, peak RSS MB) of ``python -m graindoe ARGS`` run from ``code``."""
     module = "graindoe" if (code / "graindoe" / "cli.py").is_file() else "doe"
-    cmd = [sys.executable, "-m", module, "analyze", str(csv), "--response", "y"]
-    if json_out:
-        cmd.append("--json")
-    env = {**os.environ, "PYTHONPATH": str(code)}
-    t0 = time.perf_counter()
-    use0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(cmd, env=env, cwd=code, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    wall = time.perf_counter() - t0
-    use1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (use1.ru_utime + use1.ru_stime) - (use0.ru_utime + use0.ru_stime)
-    if proc.returncode != 0:
-        raise SystemExit(f"doe analyze failed ({proc.returncode}): {proc.stderr.strip()[-400:]}")
-    # ru_maxrss of the children is the largest child so far (kB on Linux): one child per process
-    return wall, cpu, use1.ru_maxrss / 1024.0
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(PYTHONPATH=str(code), PYTHONPYCACHEPREFIX=str(cache))
+    # a fresh fork per run: ru_maxrss of RUSAGE_CHILDREN is the largest child so far, so
+    # each run is measured by a small wrapper process of its own
+    wrapper = ("import resource, subprocess, sys, time\n"
+               "t = time.perf_counter()\n"
+               "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)\n"
+               "w = time.perf_counter() - t\n"
+               "u = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+               "print(p.returncode, u.ru_utime + u.ru_stime, w, u.ru_maxrss / 1024.0)\n"
+               "sys.stderr.write(p.stderr[-400:])\n")
+    proc = subprocess.run([sys.executable, "-c", wrapper, sys.executable, "-m", module, *args],
+                          env=env, cwd=code, capture_output=True, text=True)
+    rc, cpu, wall, mb = proc.stdout.split()
+    if int(rc) not in (0,):
+        raise SystemExit(f"doe {' '.join(args)} failed ({rc}) in {code}: {proc.stderr.strip()}")
+    return float(cpu), float(wall), float(mb)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=100_000)
     ap.add_argument("--factors", type=int, default=6)
-    ap.add_argument("--json", action="store_true", help="time `doe analyze --json` instead of the text report")
-    ap.add_argument("--code", type=Path, default=Path(__file__).resolve().parents[1],
-                    help="checkout of the toolkit to run (default: this one)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per case and checkout; the best is shown")
+    ap.add_argument("--base", type=Path, default=None, help="another checkout to measure interleaved with this one")
+    ap.add_argument("--code", type=Path, default=HERE, help="checkout of the toolkit to run (default: this one)")
+    ap.add_argument("--small", action="store_true", help="also the 27-run Table 4 and doe --help")
+    part = ap.add_mutually_exclusive_group()
+    part.add_argument("--json-only", action="store_true")
+    part.add_argument("--text-only", action="store_true")
     args = ap.parse_args(argv)
+    trees = [("new", args.code.resolve())] + ([("old", args.base.resolve())] if args.base else [])
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "big.csv"
         make_table(csv, args.runs, args.factors)
-        wall, cpu, mb = run_once(csv, args.code.resolve(), args.json)
-    what = "analyze --json" if args.json else "analyze"
-    print(f"doe {what}: {args.runs} runs x {args.factors} factors, quadratic model: "
-          f"{wall:.2f} s wall, {cpu:.2f} s CPU, peak RSS {mb:.0f} MB  (code: {args.code})")
+        big = ["analyze", str(csv), "--response", "y"]
+        cases = []
+        if not args.json_only:
+            cases.append((f"analyze, {args.runs} x {args.factors}, text", big))
+        if not args.text_only:
+            cases.append((f"analyze, {args.runs} x {args.factors}, --json", big + ["--json"]))
+        if args.small:
+            cases.append(("analyze, Table 4 (27 runs)", ["analyze", str(TABLE4), "--response", "removal_rate"]))
+            cases.append(("doe --help", ["--help"]))
+        best: dict = {}
+        for _ in range(args.repeat):
+            for label, cmd in cases:
+                for name, code in trees:
+                    cache = Path(tmp) / f"pyc_{name}"
+                    if not cache.exists():  # compile once, outside the timing
+                        run_once(["analyze", str(TABLE4), "--response", "removal_rate", "--json"], code, cache)
+                    got = run_once(cmd, code, cache)
+                    old = best.get((label, name))
+                    best[(label, name)] = got if old is None or got[0] < old[0] else old
+    print(f"doe analyze benchmark: best of {args.repeat} (CPU = user + system of the child; peak RSS = ru_maxrss)")
+    print(f"{'case':<38}{'code':>5}{'CPU s':>8}{'wall s':>8}{'peak MB':>9}")
+    for label, _ in cases:
+        for name, _code in trees:
+            cpu, wall, mb = best[(label, name)]
+            print(f"{label:<38}{name:>5}{cpu:>8.2f}{wall:>8.2f}{mb:>9.0f}")
+    print("code: " + ", ".join(f"{name} = {code}" for name, code in trees))
     return 0
 
 

@@ -33,7 +33,7 @@ from doe.transforms import NONE, Transform, parse_transform
 
 SS_TYPES = ("partial", "sequential")
 CURVATURE = ("separate", "pooled")
-_CURVATURE = {"separate": "auto", "pooled": False, "auto": "auto"}
+_CURVATURE: dict[str, bool | str] = {"separate": "auto", "pooled": False, "auto": "auto"}
 
 
 # -- model matrices: doe/matrix.py ---------------------------------------------------

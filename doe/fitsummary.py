@@ -128,7 +128,8 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
         stats_row = {"source": LABELS[order], "std_dev": np.nan, "r2": np.nan, "adj_r2": np.nan,
                      "pred_r2": np.nan, "press": np.nan, "aliased": aliased}
         if not aliased and df_res > 0:
-            stats_row.update(_order_stats(*nested[len(cols)], len(cols) - nb, now, df_res, sst - ss_block))
+            h, e = nested[len(cols)]
+            stats_row.update(_order_stats(h, e, len(cols) - nb, now, df_res, sst - ss_block))
         summ.append(stats_row)
         prev_cols, prev_sse = cols, now
     seq.append({"source": "Residual", "ss": prev_sse, "df": n - len(prev_cols),
@@ -139,8 +140,8 @@ def fit_summary(data: pd.DataFrame, response: str, factors, block: str | None = 
     if df_pe > 0:
         lof.append({"source": "Pure Error", "ss": ss_pe, "df": df_pe, "ms": ss_pe / df_pe,
                     "f": np.nan, "p": np.nan, "aliased": False})
-    cols = ["source", "ss", "df", "ms", "f", "p", "aliased"]
-    return FitSummary(pd.DataFrame(seq, columns=cols), pd.DataFrame(lof, columns=cols),
+    columns = ["source", "ss", "df", "ms", "f", "p", "aliased"]
+    return FitSummary(pd.DataFrame(seq, columns=columns), pd.DataFrame(lof, columns=columns),
                       pd.DataFrame(summ), suggested, alpha)
 
 

@@ -16,6 +16,7 @@ orthogonal to them is below ``ALIAS_TOL`` of its length.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 
@@ -23,6 +24,11 @@ from doe.errors import UserError
 from doe.terms import Term, model_matrix, term_name
 
 ALIAS_TOL = 1e-9
+
+
+def qr_r(a: np.ndarray) -> np.ndarray:
+    """The triangular factor of a's QR (numpy's stubs type ``mode="r"`` as the (Q, R) pair)."""
+    return cast(np.ndarray, np.linalg.qr(a, mode="r"))
 
 
 def _factor_columns(f, x: np.ndarray, power: int) -> tuple[list[np.ndarray], list[str]]:
@@ -48,7 +54,8 @@ def term_columns(coded: np.ndarray, terms: Sequence[Term], factors):
         X = model_matrix(x, terms, intercept=False)
         names = [term_name(t, [f.name for f in factors]) for t in terms]
         return X, [slice(i, i + 1) for i in range(len(terms))], names
-    cols, slices, names = [], [], []
+    cols: list[np.ndarray] = []
+    slices, names = [], []
     for t in terms:
         group, gnames = [np.ones(x.shape[0])], [""]
         for j, p in enumerate(t):
@@ -115,7 +122,7 @@ def first_dependent(X: np.ndarray, tol: float = ALIAS_TOL) -> int | None:
         return None
     norms = np.linalg.norm(X, axis=0)
     zero = np.flatnonzero(norms == 0)
-    r = np.linalg.qr(X / np.where(norms > 0, norms, 1.0), mode="r")
+    r = qr_r(X / np.where(norms > 0, norms, 1.0))
     d = np.abs(np.diag(r)) if r.shape[0] >= X.shape[1] else \
         np.concatenate([np.abs(np.diag(r)), np.zeros(X.shape[1] - r.shape[0])])
     bad = np.flatnonzero(d <= tol)
@@ -138,7 +145,7 @@ class LeastSquares:
             A[:, :-1] = X
             A[:, -1] = y
         self.n, self.p = A.shape[0], A.shape[1] - 1
-        self.R = np.linalg.qr(A, mode="r")
+        self.R = qr_r(A)
         self._cache: dict = {}
 
     @classmethod
@@ -150,7 +157,7 @@ class LeastSquares:
         self.n, self.p = n, p
         R = np.zeros((0, p + 1))
         for s in range(0, n, chunk):
-            R = np.linalg.qr(np.vstack([R, rows(s, min(n, s + chunk))]), mode="r")
+            R = qr_r(np.vstack([R, rows(s, min(n, s + chunk))]))
         if R.shape[0] < p + 1:  # fewer runs than columns: pad, R'R is unchanged
             R = np.vstack([R, np.zeros((p + 1 - R.shape[0], p + 1))])
         self.R, self._cache = R, {}
@@ -193,7 +200,8 @@ class LeastSquares:
                 self._cache[key] = float(r @ r)
         return self._cache[key]
 
-    def nested_leverage_and_residuals(self, rows, widths, chunk: int = 10000) -> dict:
+    def nested_leverage_and_residuals(self, rows, widths,
+                                      chunk: int = 10000) -> dict[int, tuple[np.ndarray, np.ndarray]]:
         """Hat-matrix diagonals and residuals of y on every leading block of columns at once.
 
         ``widths``: numbers of leading columns of X (each block of full rank); returns

@@ -93,7 +93,9 @@ _DIAG_COLUMNS = ("actual", "predicted", "residual", "leverage", "studentized_int
                  "studentized_external", "cooks_d", "dffits")
 
 
-def _diagnostics_row(run, act, pred, res, lev, si, se, cd, df, out) -> str:
+def _diagnostics_row(run, stats, out) -> str:
+    """One run's row: ``stats`` the 8 numbers of _DIAG_COLUMNS, ``out`` the outlier flag."""
+    act, pred, res, lev, si, se, cd, df = stats
     return (f"{run!s:>5}{act:>11.4g}{pred:>11.4g}{res:>10.3f}{lev:>10.3f}{_num(si, '{:.3f}'):>11}"
             f"{_num(se, '{:.3f}'):>11}{_num(cd, '{:.3f}'):>9}{_num(df, '{:.3f}'):>9}  "
             f"{'yes' if out else ''}").rstrip()
@@ -119,7 +121,7 @@ def diagnostics_lines(d, chunk: int = 10000) -> list[str]:
         table[:, 9] = np.where(outlier[s:s + m], "  yes", "")
         lines += ("\n".join([row] * m) % tuple(table.ravel())).split("\n")
     for i in np.flatnonzero(~np.isfinite(values[:, 4:]).all(axis=1)):
-        lines[i] = _diagnostics_row(runs[i], *values[i], outlier[i])
+        lines[i] = _diagnostics_row(runs[i], values[i], outlier[i])
     return lines
 
 

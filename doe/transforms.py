@@ -144,7 +144,8 @@ def parse_transform(spec, y: Sequence[float] | None = None) -> Transform:
     if head not in _SIMPLE:
         raise UserError(f"unknown transform {spec!r}: use none, log10, ln, sqrt, inverse, "
                         "power:LAMBDA, logit or logit:LOW:HIGH")
-    kind, lam = _SIMPLE[head]
+    kind, simple_lam = _SIMPLE[head]
+    lam = 1.0 if simple_lam is None else simple_lam  # (power: given after the colon, below)
     if head == "power":
         if not rest:
             raise UserError(f"transform {spec!r}: give the power, e.g. power:0.5")

@@ -16,7 +16,7 @@ from graindoe.commands import COMMAND_MODULES
 
 
 def _user_error_types() -> tuple:
-    types = [UserError]
+    types: list[type[Exception]] = [UserError]
     try:  # simcore has its own input-error type (it must not import doe)
         from simcore.errors import SimcoreInputError
 

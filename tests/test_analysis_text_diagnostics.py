@@ -50,7 +50,7 @@ def test_table_format_of_the_diagnostics_equals_the_row_by_row_format():
     d.loc[3, ["studentized_internal", "studentized_external", "cooks_d", "dffits"]] = np.nan
     d.loc[7, "dffits"] = np.inf
     d.loc[9, "residual"] = -0.0001
-    expected = [_diagnostics_row(*r) for r in d.itertuples(index=False)]
+    expected = [_diagnostics_row(r[0], r[1:9], r[9]) for r in d.itertuples(index=False)]
     assert diagnostics_lines(d) == expected
     assert expected[3].split()[-1] == "1.000"  # blanks, not "nan", where leverage is 1
 
