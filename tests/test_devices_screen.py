@@ -131,9 +131,10 @@ def test_passed_shares_fall_from_front_to_back(runs):
 
 
 @grid
-@pytest.mark.xfail(strict=True, reason="not reproduced: on the 1 m sieve the bed creeps at 0.06-0.09 m/s "
-                   "and half the grain passes the 2.7 mm slots within 0.5 s, so 93-96 % of the passed mass "
-                   "lands under the feed (box 1); see simcore/devices/README.md")
+@pytest.mark.xfail(strict=True, reason="not reproduced: the grains ride in the louvre's valleys (mean speed "
+                   "4 A f, the sieve's), the bed creeps 0.06-0.1 m/s and half the grain passes the 2.7 mm slots "
+                   "within 0.5 s, so 93-98 % of the passed mass lands under the feed (box 1); the candidates' "
+                   "measured effects: simcore/devices/README.md, python -m simcore.verify --only screen")
 def test_no_sample_box_holds_half_the_passed_material(runs):
     """Source 002 Figure 5 (its values are not in the text): the passed material spreads
     over the five boxes at the base case (25 mm, 4 Hz, 4 deg)."""

@@ -10,7 +10,7 @@ import pytest
 
 from simcore.devices.louvre import louvre_walls, scale_triangles, slot_width
 from simcore.devices.screen import ScreenParams, build_simulation
-from simcore.devices.screen_shapes import chain
+from simcore.devices.screen_shapes import chain, flat_chain
 from simcore.errors import SimcoreInputError
 from simcore.motion import motion_state
 
@@ -70,6 +70,28 @@ def test_chain_volume_is_the_union_of_its_spheres():
         assert t.volume == pytest.approx(exact, rel=5e-3), name
         assert t.bounding_radius == pytest.approx(0.5 * length, rel=1e-3)
         assert d <= 1.6 * r + 1e-12
+
+
+def test_flat_grain_spans_its_three_sizes_and_weighs_its_union():
+    """The flat grain (two chains side by side): its extents along the principal axes are
+    length, width and thickness, and its volume is the union's (Monte Carlo, 400 000
+    points in the bounding box: a second method beside the template's grid sum)."""
+    length, width, thick = 7.2e-3, 3.0e-3, 2.0e-3
+    t = flat_chain("grain", length, width, thick)
+    r = t.radii[:, None]
+    ext = sorted(float(v) for v in (np.abs(t.offsets) + r).max(axis=0))
+    assert ext == pytest.approx([0.5 * thick, 0.5 * width, 0.5 * length], rel=1e-3)
+    rng = np.random.default_rng(3)
+    half = (np.abs(t.offsets) + r).max(axis=0)
+    pts = rng.uniform(-half, half, size=(400_000, 3))
+    inside = np.zeros(len(pts), bool)
+    for c, rad in zip(t.offsets, t.radii):
+        inside |= ((pts - c) ** 2).sum(axis=1) <= rad * rad
+    mc = inside.mean() * np.prod(2 * half)
+    assert t.volume == pytest.approx(mc, rel=0.01)
+    assert flat_chain("g", length, thick, thick).volume == pytest.approx(chain("g", length, thick).volume)
+    with pytest.raises(SimcoreInputError, match="thickness"):
+        flat_chain("g", length, 2e-3, 3e-3)
 
 
 @pytest.mark.parametrize("swing", [0.0, 20.0, 45.0])

@@ -41,7 +41,7 @@ from simcore.clump_sim import ClumpFactory, ClumpFeed, ClumpSimulation
 from simcore.devices import grain_shape, screen_indices
 from simcore.devices.base import Device, DeviceParams, check_seed, choice, number, text
 from simcore.devices.louvre import louvre_walls, slot_width
-from simcore.devices.screen_shapes import chain
+from simcore.devices.screen_shapes import chain, flat_chain
 from simcore.factory import Factory, Feed
 from simcore.motion import Motion, SineRotation, SineTranslation, motion_state
 from simcore.simulation import Simulation
@@ -107,10 +107,14 @@ class ScreenParams(DeviceParams):
     stalk_rate: float = number(2.0, "1/s", 0.0, 2e3, "short stalks fed per second", plan="stalk_rate", source="2")
     grain_length: float = number(7.2e-3, "m", 1e-3, 0.02, "grain length")
     grain_width: float = number(2.0e-3, "m", 5e-4, 0.02, "grain width")
+    grain_thickness: float = number(2.0e-3, "m", 5e-4, 0.02, "grain thickness (below the width: a flat grain)",
+                                    plan="grain_thickness_mm", scale=1e-3)
     shriveled_length: float = number(7.2e-3, "m", 1e-3, 0.02, "shriveled grain length")
     shriveled_width: float = number(1.5e-3, "m", 5e-4, 0.02, "shriveled grain width", source="1.5 mm (source 004)")
     stalk_length: float = number(20e-3, "m", 1e-3, 0.1, "short stalk length", source="20 mm (source 004)")
     stalk_diameter: float = number(4.5e-3, "m", 5e-4, 0.02, "short stalk diameter", source="4.5 mm (source 004)")
+    feed_speed: float = number(0.0, "m/s", 0.0, 5.0, "feed's horizontal speed towards the tail",
+                               plan="feed_speed", source="an initial velocity (not given)")
     radius_sd: float = number(0.05, "-", 0.0, 0.2, "sd of the grains' size factor", plan="radius_sd")
     air: str = choice("uniform", AIR_MODELS, "`uniform`, `csv` (air_csv), `none`; `cfd` reserved", plan="air",
                       source="fan")
@@ -142,6 +146,9 @@ class ScreenParams(DeviceParams):
             raise self.error("give swing_angle_deg or front_extra_amplitude, not both (both set the same rotation)")
         if self.grain_rate + self.shriveled_rate + self.stalk_rate <= 0:
             raise self.error("needs a feed: some rate > 0")
+        if self.grain_thickness > self.grain_width:
+            raise self.error(f"grain_thickness {self.grain_thickness:g} m must not exceed grain_width "
+                             f"{self.grain_width:g} m")
         if self.grain_width > self.grain_length or self.shriveled_width > self.shriveled_length \
                 or self.stalk_diameter > self.stalk_length:
             raise self.error("particle widths must not exceed their lengths")
@@ -177,12 +184,14 @@ class ScreenParams(DeviceParams):
     def radii(self) -> tuple[float, float, float]:
         """Equivalent-volume radii (m) of grain, shriveled grain and short stalk."""
         r_st = (3.0 / 16.0 * self.stalk_diameter ** 2 * self.stalk_length) ** (1.0 / 3.0)
-        return (grain_shape.equivalent_radius(self.grain_length, self.grain_width),
+        r_g = grain_shape.equivalent_radius(self.grain_length, self.grain_width) \
+            * (self.grain_thickness / self.grain_width) ** (1.0 / 3.0)
+        return (r_g,
                 grain_shape.equivalent_radius(self.shriveled_length, self.shriveled_width), r_st)
 
     def templates(self):
         """The clump shapes of grain, shriveled grain and short stalk."""
-        return (chain("grain", self.grain_length, self.grain_width),
+        return (flat_chain("grain", self.grain_length, self.grain_width, self.grain_thickness),
                 chain("shriveled_grain", self.shriveled_length, self.shriveled_width),
                 chain("short_stalk", self.stalk_length, self.stalk_diameter))
 
@@ -391,7 +400,7 @@ def _motion(p: ScreenParams, u: np.ndarray, nrm: np.ndarray) -> Motion:
 def _feeds(p: ScreenParams):
     scale = p.feed_scale
     rates = (p.grain_rate * scale, p.shriveled_rate * scale, p.stalk_rate * scale)
-    down = (0.0, 0.0, -0.5)
+    down = (p.feed_speed, 0.0, -0.5)
     if p.particles == "clump":
         sds = (p.radius_sd, p.radius_sd, 0.0)
         return [ClumpFeed(name, tpl, rate, scale_sd=sd, velocity=down)

@@ -38,9 +38,27 @@ def chain(name: str, length: float, width: float) -> ClumpTemplate:
     return make_template(name, centres, np.full(n, r), resolution=120)
 
 
+def flat_chain(name: str, length: float, width: float, thickness: float) -> ClumpTemplate:
+    """A flat grain: two parallel chains of spheres of diameter ``thickness``, side by side
+    so that the union is ``width`` wide, ``thickness`` thick and ``length`` long (a paddy
+    grain is longer than wide and wider than thick). thickness == width is :func:`chain`."""
+    if not (0 < thickness <= width <= length):
+        raise SimcoreInputError(f"{name}: need 0 < thickness {thickness!r} <= width {width!r} <= length "
+                                f"{length!r} (m)")
+    if thickness == width:
+        return chain(name, length, width)
+    r = 0.5 * thickness
+    span = length - thickness
+    n = max(1, int(math.ceil(span / (MAX_SPACING * r) - 1e-9)) + 1) if span > 0 else 1
+    x = np.linspace(-0.5 * span, 0.5 * span, n)
+    off = 0.5 * (width - thickness)
+    centres = np.vstack([np.column_stack([x, np.full(n, side * off), np.zeros(n)]) for side in (-1.0, 1.0)])
+    return make_template(name, centres, np.full(2 * n, r), resolution=120)
+
+
 def volume_ratio_to_spheroid(t: ClumpTemplate, length: float, width: float) -> float:
     """The clump's volume over that of the prolate spheroid of the same length and width."""
     return t.volume / (math.pi / 6.0 * length * width * width)
 
 
-__all__ = ["chain", "volume_ratio_to_spheroid", "MAX_SPACING"]
+__all__ = ["chain", "flat_chain", "volume_ratio_to_spheroid", "MAX_SPACING"]
