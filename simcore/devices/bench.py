@@ -16,7 +16,6 @@ def device_benchmarks(screen_duration: float = 1.5) -> list[dict]:
     """[{device, case, cpu_s, wall_s, particles}] for the full presets."""
     from simcore._numba import set_threads
     from simcore.devices.aspirator import AspiratorParams, run_aspirator
-    from simcore.devices.screen import ScreenParams, run_screen
     from simcore.devices.winnower import WinnowerParams, run_winnower
     from simcore.devices.winnower_dem import run_winnower_dem
 
@@ -29,19 +28,30 @@ def device_benchmarks(screen_duration: float = 1.5) -> list[dict]:
         out.append({"device": "winnower", "case": f"full preset, 3 s of feed, {model}",
                     "cpu_s": time.process_time() - c, "wall_s": time.perf_counter() - w,
                     "particles": int(res.species.size)})
-    run_screen(ScreenParams(preset="quick", duration=0.02), seed=0)
-    c, w = time.process_time(), time.perf_counter()
-    sres = run_screen(ScreenParams(duration=screen_duration), seed=1)
-    out.append({"device": "screen", "case": f"full preset, {screen_duration:g} s",
-                "cpu_s": time.process_time() - c, "wall_s": time.perf_counter() - w,
-                "particles": int(sum(sres.fed.values()))})
+    out.append(screen_benchmark(screen_duration))
     out.extend(winnower_cfd_benchmark())
+    out.append(shoe_cfd_benchmark())
     run_aspirator(AspiratorParams(feed_time=0.05, settle_time=0.05), seed=0)
     c, w = time.process_time(), time.perf_counter()
     ares = run_aspirator(AspiratorParams(), seed=1)
     out.append({"device": "aspirator", "case": "default, 0.5 s of feed + 2 s", "cpu_s": time.process_time() - c,
                 "wall_s": time.perf_counter() - w, "particles": int(ares.left.ids.size + ares.in_channel)})
     return out
+
+
+def screen_benchmark(duration: float = 1.5) -> dict:
+    """The screen at full scale: ``duration`` s of source 002's feed (1000 particles/s on
+    the 1000 x 300 mm louvre chaffer, clump particles), CPU s of this process."""
+    from simcore._numba import set_threads
+    from simcore.devices.screen import ScreenParams, run_screen
+
+    set_threads(1)
+    run_screen(ScreenParams(preset="quick", duration=0.02), seed=0)  # load the compiled kernels
+    c, w = time.process_time(), time.perf_counter()
+    res = run_screen(ScreenParams(duration=duration), seed=1)
+    return {"device": "screen", "case": f"full preset, {duration:g} s, louvre, clumps",
+            "cpu_s": time.process_time() - c, "wall_s": time.perf_counter() - w,
+            "particles": int(sum(res.fed.values()))}
 
 
 def winnower_cfd_benchmark(cell_mm: float = 10.0) -> list[dict]:

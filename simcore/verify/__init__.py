@@ -21,7 +21,9 @@ GROUPS = {
     "contact": "simcore.verify.contact",
     "clumps": "simcore.verify.clumps",
     "discharge": "simcore.verify.discharge",
+    "screen": "simcore.verify.screen",
     "fluid": "simcore.fluid.verify",
+    "shoe": "simcore.verify.shoe",
 }
 
 
