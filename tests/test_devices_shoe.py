@@ -2,15 +2,18 @@
 
 The feed is checked against the seed's Table 1 (grain : straw = 70 : 30 by mass) and its
 standard MOG composition (27 % bent straw by mass); the accounting of the responses
-against a recount of the particles from the sensor's event list and the particles left;
-the Figure 9 trends on the mean of feed seeds 1 and 2: on the 1.2 s trend preset, loss
-rising with the fan speed above nominal (the minimum and its shift as a strict xfail:
-not reproduced at 1.2 s); on the developed mat (2.4 s), loss rising with the MOG feed rate
-at every fan speed, a convex curve per feed with its optimum inside the fan range, moving
-up with the feed.
+against a recount of the particles from the sensor's event list and the particles left.
+On computed air (air = "cfd", simcore.devices.shoe_cfd): the impulse the particles gain
+equals the impulse the air loses; all the fan's air passes the chaffer (continuity in
+the closed plenum); the straw mat slows the air through the chaffer under it and the
+air goes round it (against the same shoe's air without particles); the air lifts the
+straw and leaves the grain (one straw and one grain in the air above the chaffer: the
+straw rises at FFV 1.4 and sinks at 0.6, the grain sinks at both); the picture and VTK
+files of the field.
+The Figure 9 and 5-6 trends themselves: ``python -m simcore.verify --only shoe``.
 """
 
-
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -21,8 +24,7 @@ from simcore.errors import SimcoreInputError
 
 # Each module fixture's tests share an xdist group (`--dist loadgroup`), so every grid
 # is computed once, on one worker.
-trend = pytest.mark.xdist_group("shoe_trend")
-developed = pytest.mark.xdist_group("shoe_developed")
+cfd = pytest.mark.xdist_group("shoe_cfd")
 
 
 @pytest.fixture(scope="module")
@@ -95,91 +97,20 @@ def test_bad_parameters():
     with pytest.raises(SimcoreInputError, match="seed"):
         run_shoe(ShoeParams(preset="quick"), seed=-2)
     assert "fan_speed" in simulate.parameters and "mog_feed_rate" in simulate.parameters
+    with pytest.raises(SimcoreInputError, match="air 'cfd' needs inclination 0"):
+        ShoeParams(air="cfd", inclination=5.0)
+    with pytest.raises(SimcoreInputError, match="air 'csv' needs air_csv"):
+        ShoeParams(air="csv")
+    with pytest.raises(SimcoreInputError, match="air"):
+        ShoeParams(air="jet")
+    with pytest.raises(SimcoreInputError, match="coupling_interval"):
+        ShoeParams(coupling_interval=2.5)
 
 
-# Figure 9 on the trend preset (a 40 mm x 0.4 m strip at 0.3 of the seed's feed per metre,
-# 1.2 s, air at the default 80 deg): grain loss averaged over feed seeds 1 and 2 per point
-# (the first two; a third costs another ~75 s CPU, see the figures in shoe.py's docstring)
-FEEDS = (1.2, 2.4)
-FANS = (0.6, 1.0, 1.4)
-TREND_SEEDS = (1, 2)
-
-
-def _mean_loss(q, f, **extra):
-    params = {"mog_feed_rate": q, "fan_speed": f, "preset": "trend", **extra}
-    return float(np.mean([simulate(params, seed=s)["grain_loss"] for s in TREND_SEEDS]))
-
-
-@pytest.fixture(scope="module")
-def figure9_grid():
-    return {(q, f): _mean_loss(q, f) for q in FEEDS for f in FANS}
-
-
-def _optimum(grid, q):
-    """(curvature, vertex) of the parabola through the three losses at feed q: the
-    characteristic curve of Figure 9 and its optimum fan speed."""
-    a, b, _ = np.polyfit(FANS, [grid[q, f] for f in FANS], 2)
-    return a, -b / (2 * a)
-
-
-@pytest.mark.slow
-@trend
-def test_fig9_right_branch_loss_rises_with_fan_speed_above_nominal(figure9_grid):
-    # seed 001 Figure 9: beyond the optimum grain is carried over the tail by the air
-    for q in FEEDS:
-        assert figure9_grid[q, 1.4] > figure9_grid[q, 1.0], figure9_grid
-
-
-# The rise of the loss with the MOG feed rate is checked on the developed mat only
-# (test_fig9_developed_mat_loss_rises_with_mog_feed_rate): at the 1.2 s preset its margin
-# at FFV 1.0 is inside the seed-to-seed scatter. Mean of seeds 1-2, grain loss %, q_MOG 1.2
-# vs 2.4 at FFV 1.0: 5.8 vs 8.3 before the engine's one-pair-path change, 6.88 vs 6.48 after
-# it (only the rounding of the contact sums changed), so that check tested noise.
-
-
-@pytest.mark.slow
-@trend
-@pytest.mark.xfail(strict=True, reason="trend preset (1.2 s), mean of seeds 1-2: at q_MOG 1.2 the loss "
-                   "rises monotonically with the fan speed (6.4 / 6.9 / 9.9 % at FFV 0.6 / 1.0 / 1.4: no left "
-                   "branch, the mat does not hold the grain back at low air yet), so there is no interior "
-                   "minimum to move; it appears with the developed mat (2.4 s, tests below)")
-def test_fig9_minimum_over_fan_speed_moving_up_with_feed(figure9_grid):
-    best = {}
-    for q in FEEDS:
-        losses = [figure9_grid[q, f] for f in FANS]
-        assert losses[1] < losses[0] and losses[1] < losses[2], figure9_grid
-        best[q] = _optimum(figure9_grid, q)[1]
-    assert best[FEEDS[1]] > best[FEEDS[0]], best
-
-
-# The developed mat: the same grid run for 2.4 s (evaluated over 1.2-2.4 s), where the
-# straw that the low air does not lift has piled up (figures in shoe.py's docstring).
-# ~400 s CPU for seeds 1-2: the costliest check of the suite, kept in CI because it is the
-# one that shows Figure 9's minimum and its shift.
-
-
-@pytest.fixture(scope="module")
-def developed_grid():
-    return {(q, f): _mean_loss(q, f, trend_run_time=2.4) for q in FEEDS for f in FANS}
-
-
-@pytest.mark.slow
-@developed
-def test_fig9_developed_mat_loss_rises_with_mog_feed_rate(developed_grid):
-    for f in FANS:
-        assert developed_grid[FEEDS[1], f] > developed_grid[FEEDS[0], f], developed_grid
-
-
-@pytest.mark.slow
-@developed
-def test_fig9_developed_mat_optimum_fan_speed_moves_up_with_feed(developed_grid):
-    # seed 001 Figure 9: a convex characteristic curve per feed rate with its optimum
-    # inside the fan range, the optimum at a higher FFV for the higher feed
-    best = {}
-    for q in FEEDS:
-        curvature, best[q] = _optimum(developed_grid, q)
-        assert curvature > 0 and FANS[0] < best[q] < FANS[-1], (q, curvature, best[q], developed_grid)
-    assert best[FEEDS[1]] > best[FEEDS[0]], (best, developed_grid)
+# The Figure 9 and Figure 5-6 trends (three seeds per point, several CPU minutes per run)
+# are checked by `python -m simcore.verify --only shoe` (simcore/verify/shoe.py), with the
+# tables in simcore/devices/README.md; here: the computed air's bookkeeping and what the
+# air does to the particles, on short runs.
 
 
 def test_imported_cfd_field_is_scaled_by_the_fan_factor(tmp_path):
@@ -194,3 +125,102 @@ def test_imported_cfd_field_is_scaled_by_the_fan_factor(tmp_path):
     u = sim.air.velocity_at([[0.2, 0.0, 0.1]])[0]
     # trilinear interpolation of a linear field is exact: (1 + x, 0, 2 + z) times FFV
     np.testing.assert_allclose(u, [1.3 * 1.2, 0.0, 1.3 * 2.1], rtol=1e-9)
+
+
+# ---------------------------------------------------------------- computed air
+CFD_RUN = {"preset": "figure9", "air": "cfd", "mog_feed_rate": 2.4, "fan_speed": 1.0, "duration": 0.4}
+
+
+@pytest.fixture(scope="module")
+def cfd_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("shoe_vtk")
+    return run_shoe(CFD_RUN, seed=1, vtk_dir=folder, vtk_every=0.15), folder
+
+
+@pytest.fixture(scope="module")
+def empty_air():
+    """The same shoe's air without particles (the air-only spin-up)."""
+    from simcore.devices.shoe_cfd import ShoeAir
+
+    p = ShoeParams.from_plan(CFD_RUN)
+    sim, _ = shoe.build_simulation(p, 1)
+    air = ShoeAir(p, sim, *p.sieve, shoe.TOP)
+    air.spin_up(0.2)
+    return air
+
+
+@cfd
+def test_cfd_impulse_balance_and_all_fan_air_through_the_chaffer(cfd_run):
+    r, _ = cfd_run
+    a = r.air
+    gave, took = np.array(a["impulse_to_particles"]), np.array(a["impulse_from_air"])
+    assert np.abs(gave).max() > 0
+    np.testing.assert_allclose(gave, took, rtol=1e-9, atol=1e-12 * np.abs(gave).max())
+    # the plenum has no way out but the chaffer: its mean speed is FFV x nominal
+    assert a["chaffer_speed_m_s"] == pytest.approx(r.params.fan_speed * r.params.nominal_air_speed, rel=1e-6)
+
+
+@cfd
+def test_cfd_straw_mat_slows_the_air_under_it_and_diverts_it(cfd_run, empty_air):
+    r, _ = cfd_run
+    pl = r.air["plane"]
+    ref = empty_air.plane()
+    z = pl["z"]
+    above = (z > 0) & (z < 0.03)            # the first three cells over the chaffer
+    k = int(np.flatnonzero(z > 0)[0])        # the first cell row above the chaffer
+    x = pl["x"]
+    on_sieve = x < r.params.sieve[0]
+    solid = 1.0 - pl["eps"][:, above].mean(axis=1)
+    mat, free = on_sieve & (solid > 0.05), on_sieve & (solid < 0.01)
+    assert mat.sum() >= 3 and free.sum() >= 3, solid
+    ratio = pl["w"][:, k] / np.maximum(ref["w"][:, k], 1e-9)
+    # under the mat the air rises slower than in the empty shoe; the same flow goes
+    # through the free part of the chaffer faster (continuity: the fan's flow is fixed)
+    assert ratio[mat].mean() < 0.9 * ratio[free].mean(), (ratio, solid)
+    assert ratio[free].mean() > 1.0
+
+
+@cfd
+def test_cfd_picture_and_vtk_of_the_field_beside_the_particles(cfd_run, tmp_path):
+    r, folder = cfd_run
+    path = shoe.render_png(r, tmp_path / "shoe_cfd.png")
+    assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    airs = sorted(folder.glob("shoe_air_*.vtr"))
+    parts = sorted(folder.glob("shoe_particles_*.vtp"))
+    assert len(airs) == len(parts) >= 2
+    nx, ny, nz = r.air["cells"]
+    root = ET.parse(airs[-1]).getroot()
+    vel = [d for d in root.iter("DataArray") if d.get("Name") == "velocity"][0]
+    assert len(vel.text.split()) == 3 * nx * ny * nz
+    times = [float(d.get("timestep")) for d in ET.parse(folder / "shoe_air.pvd").getroot().iter("DataSet")]
+    ptimes = [float(d.get("timestep")) for d in ET.parse(folder / "shoe_particles.pvd").getroot().iter("DataSet")]
+    np.testing.assert_allclose(times, ptimes[: len(times)])
+
+
+def _lone_particles(fan_speed, run_time=0.25):
+    """One straight straw and one grain released at rest 60 mm over the middle of the
+    chaffer in the shoe's computed air (no feed): their heights after ``run_time``."""
+    from simcore.clumps import straight_straw
+    from simcore.devices.shoe_cfd import ShoeAir
+
+    p = ShoeParams.from_plan({**CFD_RUN, "fan_speed": fan_speed, "amplitude_mm": 0.0})
+    sim, _ = shoe.build_simulation(p, 1)
+    sim.factories = []
+    tpl = straight_straw(p.straw_length, p.straw_diameter)
+    sim.add_clumps(tpl, [[0.2, 0.0, 0.06]], species="straight_straw")
+    sim.add_particles([[0.25, 0.0, 0.06]], 0.5 * p.grain_diameter, "grain")
+    air = ShoeAir(p, sim, *p.sieve, shoe.TOP)
+    air.run(run_time)
+    # active_only=False: a straw blown out at the top keeps its last position
+    return float(sim.bodies(False)["com"][0, 2]), float(sim.particles(False)["pos"][-1, 2])
+
+
+@cfd
+def test_cfd_air_lifts_the_straw_not_the_grain():
+    # terminal speeds: straw about 2.8 m/s (its projected area), wheat about 11 m/s; the
+    # air leaves the chaffer at FFV x 4 m/s: 2.4 m/s at FFV 0.6, 5.6 m/s at 1.4
+    straw_hi, grain_hi = _lone_particles(1.4)
+    straw_lo, grain_lo = _lone_particles(0.6)
+    assert straw_hi > 0.15, straw_hi         # carried up towards the top (0.25 m)
+    assert straw_lo < 0.06, straw_lo          # sinks
+    assert grain_hi < 0.06 and grain_lo < 0.06, (grain_hi, grain_lo)

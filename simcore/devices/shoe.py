@@ -69,11 +69,13 @@ QUICK_FEED_SCALE = 0.1
 TREND_SIEVE = (0.4, 0.04)
 TREND_FEED_SCALE = 0.3
 TREND_RUN_TIME = 1.2
+FIGURE9_RUN_TIME = 2.4   # the "figure9" preset: the trend strip with the developed mat
 N_BOXES = 6
 SPECIES = ("grain", "straight_straw", "bent_straw")
 # Verlet skin, m: the oscillating box moves every particle ~0.1 mm a step, so a skin of a
 # fraction of a radius would rebuild the lists every few steps
 SKIN = 3e-3
+TOP = 0.25   # m above the sieve: the blown-out line, the side walls' height and the air's top
 
 
 def shoe_materials() -> MaterialTable:
@@ -134,9 +136,21 @@ class ShoeParams(DeviceParams):
     evaluation_share: float = number(0.5, "-", 0.05, 1.0, "last share of the run over which grain_loss is taken")
     air_csv: str = text("", "CFD air field (CSV x,y,z,u,v,w in the shoe frame) at fan speed 1; '' = uniform air",
                         plan="air_csv")
-    preset: str = choice("full", ("full", "quick", "trend"), "`full`: 200 mm x 1 m at the source's feed; "
-                         "`quick`: 60 mm x 0.4 m, a tenth of the feed, <= 1.6 s; `trend`: 40 mm x 0.4 m, 0.3 of "
-                         "the feed", plan="preset")
+    air: str = choice("uniform", ("uniform", "csv", "cfd"), "`uniform`: prescribed at `air_angle_deg`; `csv`: the "
+                      "field `air_csv`; `cfd`: computed, two-way coupled (simcore/devices/shoe_cfd.py)", plan="air")
+    duct_angle_deg: float = number(20.0, "deg", -30.0, 60.0, "fan duct direction above the horizontal (air cfd)",
+                                   plan="duct_angle_deg")
+    coupling_interval: int = number(20, "-", 1, 1000, "DEM steps per air exchange (air cfd)",
+                                    plan="coupling_interval")
+    cfd_cell: float = number(0.01, "m", 0.004, 0.05, "air grid cell (air cfd)", plan="cfd_cell_mm", scale=1e-3)
+    cfd_drag: str = choice("gidaspow", ("gidaspow", "di_felice"), "drag closure (air cfd)", plan="cfd_drag",
+                           source="Gidaspow")
+    cfd_turbulence: str = choice("k_epsilon", ("k_epsilon", "laminar"), "turbulence model (air cfd)",
+                                 plan="cfd_turbulence", source="realizable k-eps")
+    preset: str = choice("full", ("full", "quick", "trend", "figure9"), "`full`: 200 mm x 1 m at the source's "
+                         "feed; `quick`: 60 mm x 0.4 m, a tenth of the feed, <= 1.6 s; `trend`: 40 mm x 0.4 m, 0.3 "
+                         "of the feed; `figure9`: the trend strip for FIGURE9_RUN_TIME (the developed mat)",
+                         plan="preset")
     quick_feed_scale: float = number(QUICK_FEED_SCALE, "-", 0.01, 1.0, "share of the feed the quick preset uses",
                                      plan="quick_feed_scale")
     trend_run_time: float = number(TREND_RUN_TIME, "s", 0.05, 10.0, "run time of the trend preset",
@@ -152,28 +166,44 @@ class ShoeParams(DeviceParams):
             raise SimcoreInputError("shoe mog_feed_rate must be > 0 kg/(s m): the shoe needs a feed")
         if self.straw_scale_sd * 3 >= self.straw_scale:
             raise SimcoreInputError(f"shoe straw_scale_sd {self.straw_scale_sd} must be below straw_scale/3")
+        if self.air == "csv" and not self.air_csv:
+            raise SimcoreInputError("shoe air 'csv' needs air_csv, the file of the field")
+        if self.air == "cfd" and self.air_csv:
+            raise SimcoreInputError(f"shoe air 'cfd' computes the air: drop air_csv {self.air_csv!r} or use air 'csv'")
+        if self.air == "cfd" and self.inclination != 0.0:
+            raise SimcoreInputError(f"shoe air 'cfd' needs inclination 0 (the chaffer is a plane of the air's "
+                                    f"grid), got {self.inclination:g} deg")
+        if float(self.coupling_interval) != int(self.coupling_interval):
+            raise SimcoreInputError(f"shoe coupling_interval {self.coupling_interval!r} must be a whole number")
+
+    @property
+    def air_mode(self) -> str:
+        """uniform, csv or cfd (an air_csv given with the default air means csv)."""
+        return "csv" if self.air_csv else self.air
 
     @property
     def quick(self) -> bool:
         """A reduced strip (quick or trend preset) rather than the full segment."""
-        return self.preset in ("quick", "trend")
+        return self.preset in ("quick", "trend", "figure9")
 
     @property
     def run_time(self) -> float:
         if self.preset == "trend":
             return min(self.duration, self.trend_run_time)
+        if self.preset == "figure9":
+            return min(self.duration, FIGURE9_RUN_TIME)
         return min(self.duration, 1.6) if self.quick else self.duration
 
     @property
     def sieve(self) -> tuple[float, float]:
         """(length, width) simulated, m."""
-        if self.preset == "trend":
+        if self.preset in ("trend", "figure9"):
             return TREND_SIEVE
         return (0.4, 0.06) if self.quick else (self.length, self.width)
 
     @property
     def feed_scale(self) -> float:
-        if self.preset == "trend":
+        if self.preset in ("trend", "figure9"):
             return TREND_FEED_SCALE
         return self.quick_feed_scale if self.quick else 1.0
 
@@ -208,6 +238,8 @@ class ShoeResult:
     mog_through: %, grain_loss_of_fed: grain over the tail / grain fed (whole run), %,
     fed_mass and left_mass: kg per species (left: through, tail, blown), seed, wall_time s.
     escaped: spheres that left the domain box without passing the sensor (0 in a sound run).
+    air: on computed air, the grid, the coupling's counts and impulses, the air's CPU
+    seconds and the field in the sieve's plane at the end (simcore.devices.shoe_cfd).
     events: (t s, species, outcome 0 through / 1 tail / 2 blown, mass kg, s m) per
     particle that left.
     """
@@ -225,6 +257,7 @@ class ShoeResult:
     final: dict
     wall_time: float
     escaped: int = 0
+    air: dict | None = None
 
     def responses(self) -> dict[str, float]:
         out = {"grain_loss": self.grain_loss, "purity": self.purity, "mog_through": self.mog_through,
@@ -255,7 +288,7 @@ def build_simulation(p: ShoeParams, seed: int):
     b = math.radians(p.throw_deg)
     motion = Motion(translations=(SineTranslation(p.amplitude, p.frequency,
                                                   tuple(math.cos(b) * u + math.sin(b) * nrm)),))
-    top = 0.25
+    top = TOP
     lo = (-0.5, -width - 0.5, -0.5)
     hi = (length + 0.5, width + 0.5, top + 0.5)
     sim = ClumpSimulation(shoe_materials(), seed=seed, domain=(lo, hi), threads=1, sample_interval=2e-3,
@@ -304,7 +337,9 @@ def build_simulation(p: ShoeParams, seed: int):
                             start=p.start_grain, stop=p.run_time, name="grain"))
     speed = p.fan_speed * p.nominal_air_speed
     drag = DragLaw(rho_air=1.184, mu_air=1.85508e-5)  # seed 001 Table 1, 20 C
-    if p.air_csv:
+    if p.air_mode == "cfd":
+        pass  # the air is computed alongside the particles (simcore.devices.shoe_cfd.ShoeAir)
+    elif p.air_csv:
         field = GriddedAir.from_csv(p.air_csv, drag=drag)
         # the CSV is the field at fan speed 1 (nominal fan turning speed): FFV scales it
         sim.set_air(GriddedAir(field.origin, field.spacing, np.asarray(field.uvw) * p.fan_speed, drag))
@@ -317,13 +352,36 @@ def build_simulation(p: ShoeParams, seed: int):
     return sim, sensor
 
 
-def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0) -> ShoeResult:
-    """Run the shoe; ``seed`` fixes the feed (recorded in the result)."""
+def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0, vtk_dir=None, vtk_every: float = 0.1,
+             progress=None) -> ShoeResult:
+    """Run the shoe; ``seed`` fixes the feed (recorded in the result). ``vtk_dir``:
+    ParaView snapshots of particles and walls every ``vtk_every`` s there (and, on
+    computed air, the air's field at the same times). ``progress(t, cpu_s)``: called
+    about every 0.1 s of simulated time on computed air."""
     p = DEVICE.coerce(params)
     seed = check_seed("shoe", seed)
     sim, sensor = build_simulation(p, seed)
-    res = sim.run(p.run_time)
-    length, _ = p.sieve
+    length, width = p.sieve
+    snaps = None
+    if vtk_dir is not None:
+        from simcore.io.vtk import VtkSnapshots
+        snaps = VtkSnapshots(vtk_dir, every=vtk_every, prefix="shoe", walls=sim.walls)
+        sim.add_sensor(snaps)
+    air = None
+    if p.air_mode == "cfd":
+        from simcore.devices.shoe_cfd import AirSnapshots, ShoeAir
+        air = ShoeAir(p, sim, length, width, TOP)
+        air_snaps = AirSnapshots(air, vtk_dir) if snaps is not None else None
+        written = [0]
+
+        def each(t):
+            if air_snaps is not None and len(snaps.entries) > written[0]:
+                written[0] = len(snaps.entries)
+                air_snaps.write(t)   # the air at the particle snapshot's time
+        out = air.run(p.run_time, progress=progress, each=each)
+        res = _Ran(out["n_lost"], out["wall_time"])
+    else:
+        res = sim.run(p.run_time)
     gone = sensor.result()
     t, sp, oc, m, s = gone.t, gone.species.astype(float), gone.exit.astype(float), gone.mass, gone.along[:, 0]
     ev = np.column_stack([t, sp, oc, m, s])
@@ -354,7 +412,14 @@ def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0) -> ShoeR
         fed_mass=fed_mass, left_mass=left, events=ev,
         final={"straw_com": final["com"], "straw_axis": final["axis"], "straw_species": final["species"],
                "grain_pos": sim.state.pos[: sim.state.n][sim.state.active[: sim.state.n] & sim.free_sphere_mask()]},
-        wall_time=res.wall_time, escaped=int(res.n_lost))
+        wall_time=res.wall_time, escaped=int(res.n_lost),
+        air=None if air is None else {**air.info(), "plane": air.plane(), "cpu_total_s": out["cpu_total"]})
+
+
+@dataclass(frozen=True)
+class _Ran:
+    n_lost: int
+    wall_time: float
 
 
 def _fed_mass(sim: ClumpSimulation) -> dict:
@@ -366,13 +431,28 @@ def _fed_mass(sim: ClumpSimulation) -> dict:
     return out
 
 
+def _draw_air(ax, plane: dict) -> None:
+    """The computed air under the particles: speed map and streamlines in the sieve's
+    plane (x-z, mean over the strip's width), mm and m/s."""
+    x, z = plane["x"] * 1e3, plane["z"] * 1e3
+    u, w = plane["u"].T, plane["w"].T
+    speed = np.hypot(u, w)
+    im = ax.pcolormesh(x, z, speed, shading="nearest", cmap="Blues", alpha=0.8)
+    if speed.max() > 0:
+        ax.streamplot(x, z, u, w, color="#404040", linewidth=0.5, density=1.0, arrowsize=0.5)
+    ax.figure.colorbar(im, ax=ax, label="air speed / (m/s)", shrink=0.8)
+
+
 def _draw(res: ShoeResult):
-    """Side view (x-z) of the straws and grains left at the end, with the grain separated
-    per sixth of the sieve as bars."""
+    """Side view (x-z) of the straws and grains left at the end, over the computed air
+    (speed map and streamlines) when the run had one, with the grain separated per sixth
+    of the sieve as bars."""
     p = res.params
     length, _ = p.sieve
     fig, (ax, bx) = figure(2, 1, figsize=(8, 5), dpi=110, sharex=True,
                                  gridspec_kw={"height_ratios": [2, 1]})
+    if res.air is not None:
+        _draw_air(ax, res.air["plane"])
     ax.plot([0, length * 1e3], [0, 0], color="k", lw=2)
     com, axis, sp = res.final["straw_com"], res.final["straw_axis"], res.final["straw_species"]
     half = 0.5 * p.straw_length * p.straw_scale * 1e3
