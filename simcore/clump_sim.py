@@ -42,6 +42,28 @@ class ClumpBodies:
     scale (size factor of its template), first/count (its sphere slots), species, ids,
     active, template (index into ``templates``)."""
 
+    # created by _alloc (setattr over _BODY_VEC, _BODY_SCALAR, _BODY_INT), declared here for
+    # the type checker
+    com: np.ndarray
+    vel: np.ndarray
+    angmom: np.ndarray
+    moments: np.ndarray
+    shadow: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    mass: np.ndarray
+    r_eq: np.ndarray
+    volume: np.ndarray
+    drag: np.ndarray
+    scale: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+    species: np.ndarray
+    ids: np.ndarray
+    template: np.ndarray
+    quat: np.ndarray
+    active: np.ndarray
+
     def __init__(self, capacity: int = 16):
         self.n = 0
         self.next_id = 0

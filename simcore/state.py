@@ -28,6 +28,27 @@ class ParticleState:
     material, ids, body (int64: the rigid body of a clump sphere, -1 for a free sphere),
     active (bool)."""
 
+    # created by _alloc (setattr over _VEC, _SCALAR, _INT), declared here for the type checker
+    pos: np.ndarray
+    vel: np.ndarray
+    omega: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    external_force: np.ndarray
+    external_torque: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    inv_mass: np.ndarray
+    inertia: np.ndarray
+    inv_inertia: np.ndarray
+    drag_factor: np.ndarray
+    contact_force: np.ndarray
+    species: np.ndarray
+    material: np.ndarray
+    ids: np.ndarray
+    body: np.ndarray
+    active: np.ndarray
+
     def __init__(self, capacity: int = 64):
         self.n = 0
         self.next_id = 0
