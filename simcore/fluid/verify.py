@@ -403,4 +403,6 @@ def cases(quick: bool = False) -> list[Case]:
     out += momentum_exchange_case()
     out += ergun_cases(quick)
     out += fluidisation_cases(quick)
+    from simcore.fluid.verify_rectjet import rect_jet_cases  # 3-D rectangular jet (helper FLUIDB's module)
+    out += rect_jet_cases(quick)
     return out
