@@ -19,8 +19,11 @@ published constants on the equivalent diameter De = sqrt(4 A / pi) = 1.95 B:
 - momentum conservation in the far field: K S = sqrt(2 ln 2) / 2 = 0.589 for a
   self-similar Gaussian profile (the momentum flux U0^2 pi De^2 / 4 carried on), whatever
   the turbulence model;
-- the potential core: where the far-field decay law reaches u_m = U0, x0 + K De, against
-  the round jet's 6.2 De (Rajaratnam 1976, ch. 3: x_c = 6.2 d), with a wide tolerance.
+- the potential core: where the far-field decay law reaches u_m = U0, x0 + K De, is
+  reported (``far_field``; docs/simcore_fluid.md), not judged: the round jet's 6.2 De
+  (Rajaratnam 1976, ch. 3) is not the core of a slot two cells wide;
+- the jet turns round: b_z / b_y -> 1 at the end of the fitted range; and the momentum
+  flux through a cross-section stays the slot's U0^2 A (a free jet in still air).
 The k-epsilon model has no axis switching (isotropic eddy viscosity); the half-widths
 grow toward one another but the long axis stays the wider.
 """
