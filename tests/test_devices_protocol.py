@@ -8,7 +8,7 @@ from typing import ClassVar
 import pytest
 
 from simcore.devices import docs
-from simcore.devices.base import DeviceParams, choice, number, parameter_table
+from simcore.devices.base import Device, DeviceParams, choice, number, parameter_table
 from simcore.errors import SimcoreInputError
 
 
@@ -35,6 +35,21 @@ def test_plan_names_map_to_si_and_bad_values_name_the_plan_unit():
         Jet(dt=1.0)
     with pytest.raises(SimcoreInputError, match="jet speed must be a number"):
         Jet(speed=float("nan"))
+
+
+@dataclass(frozen=True)
+class Fan(DeviceParams):
+    device: ClassVar[str] = "fan"
+    speed: float = number(7.0, "m/s", 0.0, 30.0, "exit speed", plan="air_speed")
+
+
+def test_a_device_takes_its_own_params_plan_names_or_none_and_refuses_another_devices():
+    dev = Device(Jet, lambda p, seed: None)
+    assert dev.coerce(None) == Jet() and dev.coerce(Jet(speed=3.0)) == Jet(speed=3.0)
+    assert dev.coerce({"air_speed": 3.0}) == Jet(speed=3.0)
+    # another device's params were read as plan names (AttributeError: no .items())
+    with pytest.raises(SimcoreInputError, match="jet takes Jet or plan names, got Fan"):
+        dev.coerce(Fan())
 
 
 def test_table_rows_in_plan_units_and_api_fields_in_si():

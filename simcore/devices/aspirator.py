@@ -22,7 +22,7 @@ from simcore.air import DragLaw, UniformAir
 from simcore.devices import grain_shape
 from simcore.devices.base import Device, DeviceParams, check_seed, figure, number
 from simcore.factory import Factory, Feed
-from simcore.sensors import Exit, Exits
+from simcore.sensors import Exit, Exits, ExitsResult
 from simcore.simulation import Simulation
 from simcore.walls import Plate
 
@@ -70,7 +70,7 @@ class AspiratorResult:
     grain_loss: float
     purity: float
     in_channel: int
-    left: object
+    left: ExitsResult
     inside: np.ndarray
 
     def responses(self) -> dict[str, float]:

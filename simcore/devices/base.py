@@ -24,7 +24,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar, Generic, Protocol, TypeVar
 
 from simcore.devices._common import save_png
 from simcore.errors import SimcoreInputError
@@ -36,8 +36,9 @@ _PLAN_UNITS = {("m", 1e-3): "mm", ("s", 1e-3): "ms", ("m/s", 1.0): "m/s"}
 class Param:
     """One declared parameter. kind: "number", "choice" or "text"; unit: SI unit of the
     field; low, high: valid range in SI; plan: the name a study uses (None: Python API
-    only); scale: plan value x scale = SI value; plan_unit: the plan's unit; source: the
-    range or value the source gives ("-" when it gives none)."""
+    only); scale: plan value x scale = SI value (numbers only: a choice or a text has no
+    factor, plan_names gives None); plan_unit: the plan's unit; source: the range or value
+    the source gives ("-" when it gives none)."""
 
     kind: str
     unit: str
@@ -64,13 +65,13 @@ def number(default: float, unit: str, low: float, high: float, doc: str, *, plan
 
 def choice(default: str, choices: tuple, doc: str, *, plan: str | None = None, source: str = "-"):
     """A text field that must be one of ``choices``."""
-    return dataclasses.field(default=default, metadata={"param": Param("choice", "", doc, plan=plan, scale=None,
-                                                                       source=source, choices=tuple(choices))})
+    return dataclasses.field(default=default, metadata={"param": Param("choice", "", doc, plan=plan, source=source,
+                                                                       choices=tuple(choices))})
 
 
 def text(default: str, doc: str, *, plan: str | None = None):
     """A free text field (a file name)."""
-    return dataclasses.field(default=default, metadata={"param": Param("text", "", doc, plan=plan, scale=None)})
+    return dataclasses.field(default=default, metadata={"param": Param("text", "", doc, plan=plan)})
 
 
 def _either(choices) -> str:
@@ -85,6 +86,9 @@ def _is_number(value) -> bool:
 def declared(cls) -> list[tuple[str, Param, object]]:
     """(field name, Param, default) of every declared field of a DeviceParams class."""
     return [(f.name, f.metadata["param"], f.default) for f in dataclasses.fields(cls) if "param" in f.metadata]
+
+
+P = TypeVar("P", bound="DeviceParams")
 
 
 @dataclass(frozen=True)
@@ -121,14 +125,15 @@ class DeviceParams:
     @classmethod
     def plan_names(cls) -> dict[str, tuple[str, float | None]]:
         """Plan name -> (field, factor to SI; None for text)."""
-        return {m.plan: (name, m.scale) for name, m, _ in declared(cls) if m.plan is not None}
+        return {m.plan: (name, m.scale if m.kind == "number" else None)
+                for name, m, _ in declared(cls) if m.plan is not None}
 
     @classmethod
-    def from_plan(cls, params: Mapping[str, float | str]):
+    def from_plan(cls: type[P], params: Mapping[str, float | str]) -> P:
         """The parameters from plan names (sources' units); unknown names, non-numbers and
         values out of range are refused with the plan name, value and unit."""
         by_plan = {m.plan: (name, m) for name, m, _ in declared(cls) if m.plan is not None}
-        kwargs = {}
+        kwargs: dict[str, float | str] = {}
         for key, value in params.items():
             if key not in by_plan:
                 raise SimcoreInputError(f"{cls.device} has no parameter {key!r}; known: {', '.join(sorted(by_plan))}")
@@ -207,7 +212,13 @@ def _range(m: Param, plan: bool) -> str:
     return f"{m.low / s:g} to {m.high / s:g}"
 
 
-class Device:
+class DeviceResult(Protocol):
+    """What a device's run returns: at least its named responses."""
+
+    def responses(self) -> Mapping[str, float]: ...
+
+
+class Device(Generic[P]):
     """A device: its parameters (a DeviceParams class), ``run(params, seed) -> result``
     (the result has ``responses() -> dict``) and optionally ``draw(result) -> figure``.
 
@@ -216,8 +227,9 @@ class Device:
     experiments/devices.py.
     """
 
-    def __init__(self, params: type, run: Callable, draw: Callable | None = None,
-                 result_type: type | None = None, render_run: Callable | None = None):
+    def __init__(self, params: type[P], run: Callable[[P, int], DeviceResult],
+                 draw: Callable[[Any], Any] | None = None, result_type: type | None = None,
+                 render_run: Callable[[P, int], Any] | None = None):
         self.params = params
         self.name = params.device
         self.run = run
@@ -227,12 +239,15 @@ class Device:
         self.parameters = params.plan_names()
         self.simulate = Simulate(self)
 
-    def coerce(self, params):
+    def coerce(self, params: P | Mapping[str, float | str] | None) -> P:
         """A params object from None (defaults), a params object or plan names."""
         if params is None:
             return self.params()
         if isinstance(params, self.params):
             return params
+        if isinstance(params, DeviceParams):
+            raise SimcoreInputError(f"{self.name} takes {self.params.__name__} or plan names, "
+                                    f"got {type(params).__name__}")
         return self.params.from_plan(params)
 
     def render_png(self, result_or_params, path, seed: int = 0) -> str:
@@ -249,7 +264,7 @@ class Simulate:
     """A device's DOE entry point: ``simulate(params, seed)`` with plan names (sources'
     units) in and named float responses out; ``simulate.parameters`` lists the plan names."""
 
-    def __init__(self, device: Device):
+    def __init__(self, device: Device[Any]):
         self.device = device
         self.parameters = tuple(device.parameters)
 

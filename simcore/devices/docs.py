@@ -34,8 +34,13 @@ def block_pattern(name: str) -> re.Pattern:
 def update(text: str) -> str:
     """The README text with every device's block regenerated (blocks not yet there are left out)."""
     for name, dev in devices().items():
-        text = block_pattern(name).sub(lambda _m, d=dev: parameter_table(d.params), text)
+        text = _replace_block(text, name, parameter_table(dev.params))
     return text
+
+
+def _replace_block(text: str, name: str, table: str) -> str:
+    # a function, not a replacement string: the table's backslashes (escaped pipes) stay as written
+    return block_pattern(name).sub(lambda _m: table, text)
 
 
 def main(argv=None) -> int:
