@@ -5,15 +5,19 @@
 - ``cell_updates_per_s``: cells x steps per CPU second of the projection step, on the
   Re 1000 cavity (2-D, 128^2 or 64^2 quick) and a 3-D cavity (40^3 or 24^3), laminar;
   and the k-epsilon plane jet (2-D, 96 x 64);
-- ``coupled``: DEM step time (CPU s per step) of a settled bed with no air, and with the
-  two-way coupled air (exchange every 20 DEM steps), the same bed and run length.
-Times are CPU seconds (``time.process_time``) of this process; the threads setting of
-simcore applies (``SIMCORE_THREADS`` / numba).
+- ``threads``: the 2-D cavity's step at 1 and 2 Numba threads, interleaved, best of 5:
+  wall-clock speed-up, CPU seconds per step (all threads), the load average beside it;
+- ``coupled_bed``: DEM step time (CPU s per step) of a settled bed with no air, and with
+  the two-way coupled air (exchange every 20 DEM steps), the same bed and run length;
+  full mode adds ``coupled_bed_20k``: the 19 652-sphere FCC bed of simcore.bench's
+  20 k line on a 3-diameter air grid.
+Times are CPU seconds (``time.process_time``) of this process unless named wall.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -53,14 +57,14 @@ def _jet_rate(steps=200):
     return {"cells": s.n_cells, "steps": steps, "cpu_s": cpu, "cell_updates_per_s": s.n_cells * steps / cpu}
 
 
-def _coupled(layers=26, width_d=10, duration=0.1):
+def _coupled(layers=26, width_d=10, duration=0.1, settle=0.2):
     """DEM of a settled bed with and without two-way coupled air at 0.7 U_mf."""
     from simcore.fluid import Domain, FlowSolver
     from simcore.fluid import verify as V
     from simcore.fluid.coupling import Coupling
 
     # the verification bed, settled; then the same run length twice
-    sim, L, _ = V.settled_bed(layers=layers, width_d=width_d)
+    sim, L, _ = V.settled_bed(layers=layers, width_d=width_d, settle=settle)
     n = sim.state.n_active
     steps = int(round(duration / sim.dt))
     t = time.process_time()
@@ -79,11 +83,94 @@ def _coupled(layers=26, width_d=10, duration=0.1):
             "dem_step_s": plain, "coupled_step_s": coupled, "ratio": coupled / plain}
 
 
+def _threads(n=256, steps=30, repeats=5):
+    """Cavity steps at 1 and 2 threads, interleaved (1, 2, 1, 2, ...), best of ``repeats``."""
+    from simcore._numba import get_threads, set_threads
+    from simcore.fluid import Domain, FlowSolver
+
+    before = get_threads()
+    d = Domain((0, 0, 0), (1, 1, 1), (n, n, 1), rho=1.0, mu=1e-3)
+    d.side("y+", "wall", (1.0, 0.0, 0.0)).side("x+", "outlet")   # an outlet: no pinned cell
+    s = FlowSolver(d)
+    dt = s.stable_dt(0.5)
+    best = {}
+    try:
+        for th in (1, 2):
+            set_threads(th)
+            s._step(dt)   # compile both variants outside the timing
+        for _ in range(repeats):
+            for th in (1, 2):
+                set_threads(th)
+                w, c = time.perf_counter(), time.process_time()
+                for _k in range(steps):
+                    s._step(dt)
+                w, c = time.perf_counter() - w, time.process_time() - c
+                b = best.setdefault(th, {"wall_s": w, "cpu_s": c})
+                b["wall_s"], b["cpu_s"] = min(b["wall_s"], w), min(b["cpu_s"], c)
+        # the same steps without the pressure solve: what the threaded kernels alone give
+        t0 = time.process_time()
+        for _k in range(steps):
+            s.poisson.solve(s._div)
+        poisson = (time.process_time() - t0) / steps
+    finally:
+        set_threads(before)
+    avail = set_threads(2) == 2
+    set_threads(before)
+    return {"cells": s.n_cells, "steps": steps, "threads_available": avail,
+            "wall_s_per_step": {k: v["wall_s"] / steps for k, v in best.items()},
+            "cpu_s_per_step": {k: v["cpu_s"] / steps for k, v in best.items()},
+            "speedup_2_threads": best[1]["wall_s"] / best[2]["wall_s"],
+            "cpu_efficiency_2_threads": best[1]["cpu_s"] / best[2]["cpu_s"],
+            "poisson_cpu_s_per_step": poisson, "load_average": os.getloadavg()[0]}
+
+
+def _coupled_20k(steps=200, interval=20):
+    """simcore.bench's 20 k line (19 652 Hertz-Mindlin spheres, r = 1.5 mm, FCC in a
+    box of planes), DEM alone and two-way coupled to air entering through the floor at
+    0.5 m/s on a grid of about three diameters (9 mm) cells."""
+    from simcore.bench import SIZES, fcc_bed, make_sim
+    from simcore.fluid import Domain, FlowSolver
+    from simcore.fluid.coupling import Coupling
+
+    sim = make_sim("hertz_mindlin", SIZES["20k"], threads=1)
+    _, box = fcc_bed(SIZES["20k"], 1.5e-3)
+    steps = max(interval, steps // interval * interval)
+    t = time.process_time()
+    sim.step(steps)
+    plain = (time.process_time() - t) / steps
+    shape = tuple(max(3, int(round(x / 9e-3))) for x in box)
+    d = Domain((0, 0, 0), tuple(box), shape)
+    d.inlet("z-", (0, 0, 0.5)).side("z+", "outlet")
+    c = Coupling(FlowSolver(d), sim, drag="di_felice", mode="two_way", interval=interval)
+    c.run(interval * sim.dt)
+    t = time.process_time()
+    c.run(steps * sim.dt)
+    coupled = (time.process_time() - t) / steps
+    return {"particles": int(sim.state.n_active), "fluid_cells": int(np.prod(d.shape)), "interval": interval,
+            "steps": steps, "dem_step_s": plain, "coupled_step_s": coupled, "ratio": coupled / plain}
+
+
 def bench(quick: bool = False) -> dict:
     out = {"cavity_2d": _cavity_rate(64 if quick else 128),
            "cavity_3d": _cavity_rate(24 if quick else 40, nz=24 if quick else 40, steps=50 if quick else 100),
            "jet_k_epsilon_2d": _jet_rate(100 if quick else 300),
-           "coupled_bed": _coupled(layers=13 if quick else 26, duration=0.05 if quick else 0.1)}
+           "threads": _threads(128 if quick else 256, steps=10 if quick else 30, repeats=2 if quick else 5),
+           "coupled_bed": _coupled(layers=13 if quick else 26, duration=0.02 if quick else 0.1,
+                                   settle=0.05 if quick else 0.2)}
+    if not quick:
+        out["coupled_bed_20k"] = _coupled_20k()
+    return out
+
+
+def summary(res: dict) -> dict:
+    """The figures simcore.bench prints."""
+    out = {"fluid_cavity_2d_cell_updates_per_s": res["cavity_2d"]["cell_updates_per_s"],
+           "fluid_cavity_3d_cell_updates_per_s": res["cavity_3d"]["cell_updates_per_s"],
+           "fluid_jet_k_epsilon_cell_updates_per_s": res["jet_k_epsilon_2d"]["cell_updates_per_s"],
+           "fluid_speedup_2_threads": res["threads"]["speedup_2_threads"],
+           "fluid_coupled_over_dem_step": res["coupled_bed"]["ratio"]}
+    if "coupled_bed_20k" in res:
+        out["fluid_coupled_over_dem_step_20k"] = res["coupled_bed_20k"]["ratio"]
     return out
 
 

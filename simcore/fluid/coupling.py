@@ -42,7 +42,7 @@ import numpy as np
 from simcore._numba import kernel
 from simcore.air import CD_SCHILLER_NAUMANN, drag_coefficient
 from simcore.errors import SimcoreInputError
-from simcore.fluid.grid import FLUID, G, periodic_copy
+from simcore.fluid.grid import G, periodic_copy
 
 DRAG_DI_FELICE, DRAG_GIDASPOW, DRAG_SINGLE = 0, 1, 2
 DRAG = {"di_felice": DRAG_DI_FELICE, "gidaspow": DRAG_GIDASPOW, "single": DRAG_SINGLE}
@@ -179,6 +179,88 @@ def _forces(cell, kp, vel, uc, force):
             force[i, a] = kp[i] * (uc[c, a] - vel[i, a]) if c >= 0 else 0.0
 
 
+@kernel
+def _locate(pos, lo, h, shape, g, d1, d2, kind, fluid_only, cell):
+    """Flat index of the cell holding each particle centre (Domain.cell_of), -1 outside
+    the interior and, with ``fluid_only``, in a solid, inlet or outlet cell."""
+    for i in range(pos.shape[0]):
+        c = 0
+        for b in range(3):
+            k = int(math.floor((pos[i, b] - lo[b]) / h[b]))
+            if k < 0 or k >= shape[b]:
+                c = -1
+                break
+            c = c * (d1 if b == 1 else (d2 if b == 2 else 1)) + k + g[b]
+        cell[i] = c if c >= 0 and (kind[c] == 0 or not fluid_only) else -1
+
+
+@kernel
+def _cell_velocity(q0, q1, q2, s, uc):
+    """Air velocity at the cell centres, (cells, 3): the mean of the two faces of each
+    axis (the face value itself along a one-cell periodic axis, stride 0). Cells of the
+    first layer of an axis (ghosts, never a particle's cell) take their one face."""
+    for m in range(q0.shape[0]):
+        for a in range(3):
+            q = q0 if a == 0 else (q1 if a == 1 else q2)
+            sa = s[a]
+            if sa == 0 or m < sa:
+                uc[m, a] = q[m]
+            else:
+                uc[m, a] = 0.5 * (q[m] + q[m - sa])
+
+
+@kernel
+def _add_volume(cell, radius, active, out):
+    """Each active particle's volume to the cell of its centre (-1: none)."""
+    for i in range(cell.shape[0]):
+        if cell[i] >= 0 and active[i]:
+            out[cell[i]] += 4.0 / 3.0 * math.pi * radius[i] ** 3
+
+
+@kernel
+def _reaction(cell, force, vcell, src):
+    """Two-way: the air's source per unit volume in each cell, -sum f_i / V (N/m^3)."""
+    for i in range(cell.shape[0]):
+        c = cell[i]
+        if c >= 0:
+            for a in range(3):
+                src[c, a] -= force[i, a] / vcell
+
+
+@kernel
+def _total_force(force, radius, active, rho, gravity, buoyancy, total):
+    """What the DEM gets: the fluid force, minus rho V g (hydrostatic buoyancy) if asked,
+    zero for inactive particles."""
+    for i in range(force.shape[0]):
+        vol = 4.0 / 3.0 * math.pi * radius[i] ** 3
+        for a in range(3):
+            t = force[i, a]
+            if buoyancy:
+                t -= rho * vol * gravity[a]
+            total[i, a] = t if active[i] else 0.0
+
+
+@kernel
+def _face_means(kc, sc, rho, eps, s, kdrag0, kdrag1, kdrag2, src0, src1, src2):
+    """The implicit drag K / (rho eps) and its source S / (rho eps) of the cells, carried
+    to the faces as the mean of their two cells (the cell's own value along a one-cell
+    axis). Faces of the last layer of an axis (ghosts) take their one cell."""
+    n = kc.shape[0]
+    for m in range(n):
+        for a in range(3):
+            sa = s[a]
+            kd = kdrag0 if a == 0 else (kdrag1 if a == 1 else kdrag2)
+            sr = src0 if a == 0 else (src1 if a == 1 else src2)
+            k0 = kc[m] / (rho * eps[m])
+            s0 = sc[m, a] / (rho * eps[m])
+            if sa == 0 or m + sa >= n:
+                kd[m] = k0
+                sr[m] = s0
+            else:
+                kd[m] = 0.5 * (k0 + kc[m + sa] / (rho * eps[m + sa]))
+                sr[m] = 0.5 * (s0 + sc[m + sa, a] / (rho * eps[m + sa]))
+
+
 def periodic_fold(arr: np.ndarray, periodic) -> None:
     """Add what was deposited in periodic ghost layers to the cells they image (in place)."""
     for b in range(3):
@@ -256,9 +338,8 @@ class Coupling:
         pos, rad, act = st.pos[:n], st.radius[:n], st.active[:n]
         vol = np.zeros(int(np.prod(d.dims)))
         if self.void_model == "cell":
-            c = d.cell_of(pos)
-            ok = (c >= 0) & act
-            np.add.at(vol, c[ok], 4.0 / 3.0 * math.pi * rad[ok] ** 3)
+            c = self._locate(pos, fluid_only=False)
+            _add_volume(c, np.ascontiguousarray(rad), np.ascontiguousarray(act), vol)
         else:
             _deposit_cic(np.ascontiguousarray(pos), np.ascontiguousarray(rad), np.ascontiguousarray(act),
                          d.lo, d.h, self.g, d.dims[0], d.dims[1], d.dims[2], vol)
@@ -292,65 +373,55 @@ class Coupling:
         eps = self.void_fraction()
         if self.mode == "two_way":
             sv.set_void_fraction(eps)
-        uc_full = np.zeros(d.dims + (3,))
-        for a in range(3):
-            q = sv.q[a]
-            uc_full[..., a] = 0.5 * (q + np.roll(q, 1, axis=a)) if d.dims[a] > 1 else q
-        cell = d.cell_of(st.pos[:n])
-        cell = np.where((cell >= 0) & (cell < self.kind_flat.size), cell, -1)
-        cell = np.where(cell >= 0, np.where(self.kind_flat[np.maximum(cell, 0)] == FLUID, cell, -1), -1)
-        kc = np.zeros(self.kind_flat.size)
-        sc = np.zeros((self.kind_flat.size, 3))
+        vel = np.ascontiguousarray(st.vel[:n])
+        rad = np.ascontiguousarray(st.radius[:n])
+        act = np.ascontiguousarray(st.active[:n])
+        size = self.kind_flat.size
+        uc = np.empty((size, 3))
+        _cell_velocity(sv.q[0].reshape(-1), sv.q[1].reshape(-1), sv.q[2].reshape(-1), sv.s, uc)
+        cell = self._locate(st.pos[:n], fluid_only=True)
+        kc = np.zeros(size)
+        sc = np.zeros((size, 3))
         kp = np.zeros(n)
-        cell = cell.astype(np.int64)
-        _particle_k(cell, np.ascontiguousarray(st.active[:n]), np.ascontiguousarray(st.vel[:n]),
-                    np.ascontiguousarray(2.0 * st.radius[:n]), np.ascontiguousarray(st.drag_factor[:n]), self.law,
-                    eps.reshape(-1), uc_full.reshape(-1, 3), d.rho, d.mu, self.vcell, kp, kc, sc)
+        _particle_k(cell, act, vel, 2.0 * rad, np.ascontiguousarray(st.drag_factor[:n]), self.law,
+                    eps.reshape(-1), uc, d.rho, d.mu, self.vcell, kp, kc, sc)
         if self.mode == "two_way" and fluid_step is not None:
             # the air's step with the drag implicit (faces: mean of their two cells), then
             # the particles feel the air it produced: steady states independent of dt
-            rho_eps = d.rho * eps
-            kcell = kc.reshape(d.dims) / rho_eps
-            periodic_copy(kcell, d.periodic)
-            for a in range(3):
-                scell = sc[:, a].reshape(d.dims) / rho_eps
-                periodic_copy(scell, d.periodic)
-                if d.dims[a] > 1:
-                    sv.kdrag[a][...] = 0.5 * (kcell + np.roll(kcell, -1, axis=a))
-                    sv.src[a][...] = 0.5 * (scell + np.roll(scell, -1, axis=a))
-                else:
-                    sv.kdrag[a][...] = kcell
-                    sv.src[a][...] = scell
+            periodic_copy(kc.reshape(d.dims), d.periodic)
+            periodic_copy(sc.reshape(d.dims + (3,)), d.periodic)
+            _face_means(kc, sc, d.rho, eps.reshape(-1), sv.s, *(x.reshape(-1) for x in sv.kdrag),
+                        *(x.reshape(-1) for x in sv.src))
             sv.update_damping()
             fluid_step()
-            for a in range(3):
-                q = sv.q[a]
-                uc_full[..., a] = 0.5 * (q + np.roll(q, 1, axis=a)) if d.dims[a] > 1 else q
+            _cell_velocity(sv.q[0].reshape(-1), sv.q[1].reshape(-1), sv.q[2].reshape(-1), sv.s, uc)
         elif fluid_step is not None:
             fluid_step()
         force = np.zeros((n, 3))
-        _forces(cell, kp, np.ascontiguousarray(st.vel[:n]), uc_full.reshape(-1, 3), force)
+        _forces(cell, kp, vel, uc, force)
         if self.pressure_gradient:
             grad = self._grad_p()
             ok = cell >= 0
             vol = 4.0 / 3.0 * math.pi * st.radius[:n] ** 3
             force[ok] -= vol[ok, None] * grad[cell[ok]]
         if self.mode == "two_way":
-            ok = cell >= 0
-            src = np.zeros((self.kind_flat.size, 3))
-            for a in range(3):
-                np.add.at(src[:, a], cell[ok], -force[ok, a] / self.vcell)
+            src = np.zeros((size, 3))
+            _reaction(cell, force, self.vcell, src)
             self.cell_source = src.reshape(d.dims + (3,))
             self.ledger.from_air -= src.sum(axis=0) * self.vcell * dt
         self.ledger.to_particles += force.sum(axis=0) * dt
         self.ledger.exchanges += 1
-        total = force.copy()
-        if self.buoyancy:
-            vol = 4.0 / 3.0 * math.pi * st.radius[:n] ** 3
-            total -= d.rho * vol[:, None] * np.asarray(self.sim.gravity, dtype=float)[None, :]
-        total[~st.active[:n]] = 0.0
+        total = np.empty((n, 3))
+        _total_force(force, rad, act, d.rho, np.asarray(self.sim.gravity, dtype=float), self.buoyancy, total)
         self.forces = force
         self.sim.external_force = total
+
+    def _locate(self, pos, fluid_only: bool) -> np.ndarray:
+        d = self.solver.domain
+        cell = np.empty(pos.shape[0], dtype=np.int64)
+        _locate(np.ascontiguousarray(pos, dtype=float), d.lo, d.h, np.array(d.shape, dtype=np.int64), self.g,
+                d.dims[1], d.dims[2], self.kind_flat, fluid_only, cell)
+        return cell
 
     def _grad_p(self) -> np.ndarray:
         sv = self.solver

@@ -8,17 +8,43 @@ Simulation in Fluid Dynamics, SIAM 1998, ch. 3), written once for any component:
 conservative advection as a blend of central differences and donor cell (weight gamma,
 >= the largest Courant number, which makes the explicit step stable), viscous stress as
 div(nu grad q) with a cell-varying viscosity (laminar + eddy).
+
+The loops over faces and cells are written once with ``prange`` and compiled serial and
+parallel (simcore._numba.twins, as the DEM's per-particle loops). Every iteration
+writes only its own face or cell and reads the arrays of the previous stage, so the
+parallel kernels give bitwise the serial result on any number of threads; the solver
+takes them when Numba has more than one thread and the grid is large enough
+(``PARALLEL_MIN_CELLS``) for the threads to pay their start-up.
 """
 
 from __future__ import annotations
 
 import math
+import types
 
-from simcore._numba import kernel
+import numba
+
+from simcore._numba import FASTMATH, KERNEL, PARALLEL, kernel, prange, twins
+
+#: fewest fluid cells for which a step uses the parallel kernels
+PARALLEL_MIN_CELLS = 4096
 
 
-@kernel
-def predictor(idx, a, q, ua, ub, uc, b_axis, c_axis, nu, h, s, dt, gam, body, src, damp, out):
+def _twins_exact_division(fn):
+    """simcore._numba.twins with fastmath's arcp (division as multiplication by the
+    reciprocal) left out, for a loop whose divisor is loop-invariant."""
+    fm = set(FASTMATH) - {"arcp"} if FASTMATH else False
+    opts = ({**KERNEL, "fastmath": fm}, {**PARALLEL, "fastmath": fm})
+    out = []
+    for suffix, o in zip(("_serial", "_parallel"), opts):
+        f = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + suffix, fn.__defaults__, fn.__closure__)
+        f.__qualname__ = fn.__qualname__ + suffix
+        f.__module__ = fn.__module__
+        out.append(numba.njit(**o)(f))
+    return tuple(out)
+
+
+def _predictor(idx, a, q, ua, ub, uc, b_axis, c_axis, nu, h, s, dt, gam, body, src, damp, out):
     """Tentative velocity F = q + dt (diffusion - advection + body + src), implicit in the
     face damping ``damp`` (1/s: porous plates, drag of the particles): F /= 1 + dt damp.
 
@@ -28,7 +54,7 @@ def predictor(idx, a, q, ua, ub, uc, b_axis, c_axis, nu, h, s, dt, gam, body, sr
     """
     sa = s[a]
     ha = h[a]
-    for n in range(idx.shape[0]):
+    for n in prange(idx.shape[0]):
         m = idx[n]
         qm = q[m]
         # along a: transport by q itself
@@ -57,32 +83,54 @@ def predictor(idx, a, q, ua, ub, uc, b_axis, c_axis, nu, h, s, dt, gam, body, sr
         out[m] = (qm + dt * (dif - adv + body + src[m])) / (1.0 + dt * damp[m])
 
 
-@kernel
-def divergence(cells, fu, fv, fw, eu, ev, ew, h, s, out):
+predictor_serial, predictor_parallel = twins(_predictor)
+
+
+def _divergence(cells, fu, fv, fw, eu, ev, ew, h, s, out):
     """div(eps F) per fluid cell (1/s), eps the face void fraction (1 without particles)."""
-    for n in range(cells.shape[0]):
+    for n in prange(cells.shape[0]):
         m = cells[n]
         out[n] = ((eu[m] * fu[m] - eu[m - s[0]] * fu[m - s[0]]) / h[0]
                   + (ev[m] * fv[m] - ev[m - s[1]] * fv[m - s[1]]) / h[1]
                   + (ew[m] * fw[m] - ew[m - s[2]] * fw[m - s[2]]) / h[2])
 
 
-@kernel
-def correct(idx, a, f, p, eps, damp, h, s, dt, q):
+# without fastmath's arcp: the parallel loop hoists h[a] out of the loop and, with arcp,
+# divides by multiplying with 1/h, which the serial loop (where h[a] is reloaded) does not,
+# so the two differed in the last bit; with exact divisions both are the serial kernel of before
+divergence_serial, divergence_parallel = _twins_exact_division(_divergence)
+
+
+def _correct(idx, a, f, p, eps, damp, h, s, dt, q):
     """q = F - dt / (eps (1 + dt damp)) grad p on the unknown faces (p kinematic, m^2/s^2):
     the pressure acts through the same implicit damping as the momentum, so that a
     steady state does not depend on dt."""
     sa = s[a]
     ha = h[a]
-    for n in range(idx.shape[0]):
+    for n in prange(idx.shape[0]):
         m = idx[n]
         q[m] = f[m] - dt / (eps[m] * (1.0 + dt * damp[m])) * (p[m + sa] - p[m]) / ha
 
 
-@kernel
-def scatter(cells, values, out):
-    for n in range(cells.shape[0]):
+correct_serial, correct_parallel = twins(_correct)
+
+
+def _scatter(cells, values, out):
+    for n in prange(cells.shape[0]):
         out[cells[n]] = values[n]
+
+
+def _copy(src, out):
+    for m in prange(src.shape[0]):
+        out[m] = src[m]
+
+
+scatter_serial, scatter_parallel = twins(_scatter)
+copy_serial, copy_parallel = twins(_copy)
+#: (serial, parallel) by name, for the solver's choice per step
+TWINS = {"predictor": (predictor_serial, predictor_parallel), "divergence": (divergence_serial, divergence_parallel),
+         "correct": (correct_serial, correct_parallel), "scatter": (scatter_serial, scatter_parallel),
+         "copy": (copy_serial, copy_parallel)}
 
 
 @kernel
@@ -110,6 +158,19 @@ def max_abs(idx, q):
             v = x
             if x != x:
                 return math.inf
+    return v
+
+
+@kernel
+def max_abs_all(q):
+    """max |q| over a whole array (NaN propagates like numpy's max)."""
+    v = 0.0
+    for m in range(q.shape[0]):
+        x = abs(q[m])
+        if x != x:
+            return x
+        if x > v:
+            v = x
     return v
 
 

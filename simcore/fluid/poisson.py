@@ -3,9 +3,17 @@
 Links between two fluid cells across an unknown face carry 1/h^2; a link to an outlet
 cell is a Dirichlet p = 0 there; a fixed face (wall, inlet) carries no link (the
 Neumann condition of the projection). A domain without outlet is singular: the level of
-p is then fixed in the first cell. Solved by a sparse LU (SuperLU, scipy) up to
-``LU_MAX`` unknowns and by algebraic multigrid (pyamg, smoothed aggregation as a
-preconditioner of conjugate gradients) above, where LU fill-in grows too fast in 3-D.
+p is then fixed in the first cell (its row and column replaced by the identity, which
+keeps the matrix symmetric). Solved by a sparse LU (SuperLU, scipy) up to ``LU_MAX``
+unknowns and by algebraic multigrid (pyamg, smoothed aggregation as a preconditioner of
+conjugate gradients) above, where LU fill-in grows too fast in 3-D.
+
+The LU takes the minimum-degree ordering of A^T + A (the matrix is symmetric): on the
+5- and 7-point Laplacians it has about half the fill of SuperLU's default COLAMD and its
+triangular solves are 2-3x faster (measured in docs/simcore_fluid.md, Speed). The AMG
+solve runs with OpenBLAS held to one thread: pyamg's CG calls BLAS dot products on
+vectors of some 10^4 entries, where OpenBLAS's threads only add their wake-up cost (on
+the shared, loaded machine a 16 000-entry dot product took 35 ms instead of 3 us).
 """
 
 from __future__ import annotations
@@ -19,6 +27,18 @@ from simcore.fluid.boundary import periodic_copy
 from simcore.fluid.grid import FLUID, OUTLET
 
 LU_MAX = {2: 400_000, 3: 60_000}
+_CONTROLLER = None
+
+
+def _one_blas_thread():
+    """A context holding BLAS to one thread (threadpoolctl's controller, made once: a
+    fresh ``threadpool_limits`` scans the loaded libraries each time, 5 ms)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")
 
 
 class Poisson:
@@ -77,10 +97,30 @@ class Poisson:
         self.factorisations = 0
         self.update(None)
 
+    def _pattern(self) -> None:
+        """The matrix's sparsity once: every entry (links off the diagonal, then the
+        diagonal) goes to one slot of a CSC data array, duplicates summed, in the order
+        of the entries (what coo -> csr -> sum_duplicates did). A singular box drops
+        row and column 0 and keeps the (0, 0) slot for its 1."""
+        n = self.n
+        off = self.l_col >= 0
+        rows = np.concatenate([self.l_row[off], np.arange(n)])
+        cols = np.concatenate([self.l_col[off], np.arange(n)])
+        keep = np.ones(rows.size, dtype=bool)
+        if self.singular:
+            keep = ((rows != 0) & (cols != 0)) | ((rows == 0) & (cols == 0))
+        key = cols[keep] * n + rows[keep]          # CSC order: by column, then row
+        uniq, inv = np.unique(key, return_inverse=True)
+        self._off, self._keep, self._inv, self._nnz = off, keep, inv, uniq.size
+        self._indices = (uniq % n).astype(np.int32)
+        self._indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+
     def update(self, coef) -> None:
         """(Re)assemble and factorise with face coefficients ``coef`` (a list of three
         padded arrays, or None for 1): lap becomes div(coef grad)."""
         n = self.n
+        if not hasattr(self, "_inv"):
+            self._pattern()
         c = np.ones(self.l_w.size)
         if coef is not None:
             for a in range(3):
@@ -88,25 +128,22 @@ class Poisson:
                 c[sel] = coef[a].reshape(-1)[self.l_face[sel]]
         v = self.l_w * c
         diag = -np.bincount(self.l_row, weights=v, minlength=n)
-        off = self.l_col >= 0
-        A = sp.coo_matrix((np.concatenate([v[off], diag]),
-                           (np.concatenate([self.l_row[off], np.arange(n)]),
-                            np.concatenate([self.l_col[off], np.arange(n)]))), shape=(n, n)).tocsr()
-        A.sum_duplicates()
+        vals = np.concatenate([v[self._off], diag])
         if self.singular:
-            A = A.tolil()
-            A[0, :] = 0.0
-            A[0, 0] = 1.0
-            A = A.tocsr()
+            # p[0] = 0: row and column 0 are the identity (b[0] = 0 in solve, so dropping
+            # column 0 from the other rows changes nothing; A stays symmetric)
+            vals[self._off.sum()] = 1.0
+        data = np.bincount(self._inv, weights=vals[self._keep], minlength=self._nnz)
+        A = sp.csc_matrix((data, self._indices, self._indptr), shape=(n, n))
         self.A = A
         self.factorisations += 1
         if self.method == "lu":
-            self._lu = spla.splu(A.tocsc())
+            self._lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A")
         else:
             import pyamg
 
-            self._amg = pyamg.smoothed_aggregation_solver(-A, symmetry="symmetric" if not self.singular else
-                                                          "nonsymmetric")
+            with _one_blas_thread():
+                self._amg = pyamg.smoothed_aggregation_solver(-A.tocsr(), symmetry="symmetric")
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         b = np.array(rhs, dtype=float)
@@ -114,7 +151,7 @@ class Poisson:
             b[0] = 0.0
         if self.method == "lu":
             return self._lu.solve(b)
-        x = self._amg.solve(-b, x0=self._x0, tol=self.tol, accel="cg" if not self.singular else "gmres",
-                            maxiter=200)
+        with _one_blas_thread():
+            x = self._amg.solve(-b, x0=self._x0, tol=self.tol, accel="cg", maxiter=200)
         self._x0 = x
         return x

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 import simcore.fluid.kernels as K
+from simcore._numba import get_threads
 from simcore.errors import SimcoreInputError
 from simcore.fluid.boundary import ghost_rules, periodic_copy, unknown_faces
 from simcore.fluid.grid import FLUID, Domain, G
@@ -203,30 +204,41 @@ class FlowSolver:
                 f"use dt <= {self.stable_dt(0.9):.3g} s")
 
     # ------------------------------------------------------------------ one step
+    @property
+    def parallel(self) -> bool:
+        """Whether a step takes the parallel kernels (bitwise the serial result): more than
+        one Numba thread (simcore.set_threads / a Simulation's ``threads``) and a grid of
+        at least ``kernels.PARALLEL_MIN_CELLS`` fluid cells."""
+        return self.n_cells >= K.PARALLEL_MIN_CELLS and get_threads() > 1
+
     def _step(self, dt: float) -> None:
         q, f, h, s = self.q, self.f, self.h, self.s
+        par = int(self.parallel)
+        predictor, divergence, correct, scatter, copy = (K.TWINS[k][par] for k in
+                                                         ("predictor", "divergence", "correct", "scatter", "copy"))
         if self.turbulence is not None:
             self.turbulence.update(self, dt)
         self._poisson_for(dt)
-        cmax = max(float(np.abs(q[a]).max()) * dt / h[a] for a in range(3))
-        gam = min(1.0, 1.1 * cmax)
         flat = [x.reshape(-1) for x in q]
+        cmax = max(K.max_abs_all(flat[a]) * dt / h[a] for a in range(3))
+        gam = min(1.0, 1.1 * cmax)
         nu = self.nu.reshape(-1)
         for a in range(3):
             b, c = (a + 1) % 3, (a + 2) % 3
-            f[a][...] = q[a]
-            K.predictor(self.idx[a], a, flat[a], flat[a], flat[b], flat[c], b, c, nu, h, s, dt, gam,
-                        self.body[a], self.src[a].reshape(-1), self.damp[a].reshape(-1), f[a].reshape(-1))
+            copy(flat[a], f[a].reshape(-1))
+            predictor(self.idx[a], a, flat[a], flat[a], flat[b], flat[c], b, c, nu, h, s, dt, gam,
+                      self.body[a], self.src[a].reshape(-1), self.damp[a].reshape(-1), f[a].reshape(-1))
             periodic_copy(f[a], self.domain.periodic)
         ff = [x.reshape(-1) for x in f]
         ef = [x.reshape(-1) for x in self.eps_face]
-        K.divergence(self.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, self._div)
-        pc = self.poisson.solve(self._div / dt)
+        divergence(self.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, self._div)
+        self._div /= dt
+        pc = self.poisson.solve(self._div)
         pf = self.p.reshape(-1)
-        K.scatter(self.cells, pc, pf)
+        scatter(self.cells, pc, pf)
         periodic_copy(self.p, self.domain.periodic)
         for a in range(3):
-            K.correct(self.idx[a], a, ff[a], pf, ef[a], self.damp[a].reshape(-1), h, s, dt, flat[a])
+            correct(self.idx[a], a, ff[a], pf, ef[a], self.damp[a].reshape(-1), h, s, dt, flat[a])
         self._apply_bc()
         self.time += dt
         self.steps += 1
@@ -304,7 +316,7 @@ class FlowSolver:
         qf = [x.reshape(-1) for x in self.q]
         ef = [x.reshape(-1) for x in self.eps_face]
         out = np.zeros(self.n_cells)
-        K.divergence(self.cells, qf[0], qf[1], qf[2], ef[0], ef[1], ef[2], self.h, self.s, out)
+        K.divergence_serial(self.cells, qf[0], qf[1], qf[2], ef[0], ef[1], ef[2], self.h, self.s, out)
         return float(np.abs(out).max() * self.h.min() / self.u_ref) if out.size else 0.0
 
     def cell_velocity(self) -> np.ndarray:

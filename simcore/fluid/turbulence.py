@@ -23,17 +23,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from simcore._numba import kernel
+from simcore._numba import kernel, prange, twins
 from simcore.errors import SimcoreInputError
 from simcore.fluid.grid import FLUID, INLET, WALL, periodic_copy
 
 C_MU, C_1, C_2, SIGMA_K, SIGMA_E, KAPPA = 0.09, 1.44, 1.92, 1.0, 1.3, 0.41
 
 
-@kernel
 def _transport(cells, phi, uc, vc, wc, nu_d, src, sink, h, s, dt, out):
     """One explicit upwind step of a cell scalar, with an implicit sink (1/s)."""
-    for n in range(cells.shape[0]):
+    for n in prange(cells.shape[0]):
         m = cells[n]
         p0 = phi[m]
         acc = src[n]
@@ -59,10 +58,9 @@ def _transport(cells, phi, uc, vc, wc, nu_d, src, sink, h, s, dt, out):
         out[m] = v if v > 1e-14 else 1e-14
 
 
-@kernel
 def _strain2(cells, u, v, w, h, s, out):
     """2 S_ij S_ij at the cell centres (1/s^2), from the face velocities."""
-    for n in range(cells.shape[0]):
+    for n in prange(cells.shape[0]):
         m = cells[n]
         g = np.zeros((3, 3))
         for a in range(3):
@@ -89,6 +87,11 @@ def _strain2(cells, u, v, w, h, s, out):
                 sab = 0.5 * (g[a, b] + g[b, a])
                 acc += 2.0 * sab * sab
         out[n] = acc
+
+
+# serial and parallel (simcore._numba.twins): per-cell writes, bitwise alike
+_transport_serial, _transport_parallel = twins(_transport)
+_strain2_serial, _strain2_parallel = twins(_strain2)
 
 
 @kernel
@@ -180,9 +183,12 @@ class KEpsilon:
         self._periodic = solver.domain.periodic
         h, s = solver.h, solver.s
         c = self.cells
+        par = solver.parallel
+        strain2 = _strain2_parallel if par else _strain2_serial
+        transport = _transport_parallel if par else _transport_serial
         qf = [q.reshape(-1) for q in solver.q]
         s2 = np.empty(c.size)
-        _strain2(c, qf[0], qf[1], qf[2], h, s, s2)
+        strain2(c, qf[0], qf[1], qf[2], h, s, s2)
         k = self.k.reshape(-1)
         e = self.eps.reshape(-1)
         nut = (C_MU * k * k / e)
@@ -193,8 +199,8 @@ class KEpsilon:
         nu0 = solver.nu0
         kn = k.copy()
         en = e.copy()
-        _transport(c, k, qf[0], qf[1], qf[2], nu0 + nut / SIGMA_K, prod, e[c] / k[c], h, s, dt, kn)
-        _transport(c, e, qf[0], qf[1], qf[2], nu0 + nut / SIGMA_E, C_1 * prod * e[c] / k[c],
+        transport(c, k, qf[0], qf[1], qf[2], nu0 + nut / SIGMA_K, prod, e[c] / k[c], h, s, dt, kn)
+        transport(c, e, qf[0], qf[1], qf[2], nu0 + nut / SIGMA_E, C_1 * prod * e[c] / k[c],
                    C_2 * e[c] / k[c], h, s, dt, en)
         if self.wall_cells.size:
             en[self.wall_cells] = C_MU ** 0.75 * kn[self.wall_cells] ** 1.5 / (KAPPA * self.y_p)
