@@ -11,12 +11,12 @@ from simcore.fluid.coupling import _cell_velocity, _locate
 from simcore.fluid.grid import FLUID
 
 
-def _jet():
+def _jet(threads):
     B = 0.02
     d = Domain((0, -8 * B, 0), (24 * B, 8 * B, B), (96, 64, 1))
     d.inlet("x-", (10.0, 0, 0), lo=(0, -B / 2, 0), hi=(0, B / 2, B))
     d.side("x+", "outlet").side("y-", "outlet").side("y+", "outlet")
-    return FlowSolver(d, turbulence="k_epsilon")
+    return FlowSolver(d, turbulence="k_epsilon", threads=threads)
 
 
 def test_parallel_steps_are_bitwise_the_serial_ones():
@@ -27,8 +27,9 @@ def test_parallel_steps_are_bitwise_the_serial_ones():
         out = []
         for th in (1, 2):
             set_threads(th)
-            s = _jet()
+            s = _jet(th)
             assert s.parallel == (th == 2)
+            assert not _jet(1).parallel   # serial unless asked
             dt = s.stable_dt(0.5)
             for _ in range(30):
                 s._step(dt)

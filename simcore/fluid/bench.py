@@ -91,7 +91,7 @@ def _threads(n=256, steps=30, repeats=5):
     before = get_threads()
     d = Domain((0, 0, 0), (1, 1, 1), (n, n, 1), rho=1.0, mu=1e-3)
     d.side("y+", "wall", (1.0, 0.0, 0.0)).side("x+", "outlet")   # an outlet: no pinned cell
-    s = FlowSolver(d)
+    s = FlowSolver(d, threads=2)
     dt = s.stable_dt(0.5)
     best = {}
     try:

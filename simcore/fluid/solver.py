@@ -56,12 +56,19 @@ class FlowSolver:
     ``turbulence``: None (laminar), or a model of simcore.fluid.turbulence (by name:
     "k_epsilon"). ``gravity`` is not needed for air alone (the hydrostatic pressure is
     taken out); a body force per unit mass can be given as ``body`` (m/s^2, e.g. the
-    pressure gradient that drives a periodic channel).
+    pressure gradient that drives a periodic channel). ``threads`` > 1 lets a step take
+    the parallel kernels when Numba has that many threads (simcore.set_threads).
     """
 
-    def __init__(self, domain: Domain, turbulence=None, body=(0.0, 0.0, 0.0), u_ref: float | None = None):
+    def __init__(self, domain: Domain, turbulence=None, body=(0.0, 0.0, 0.0), u_ref: float | None = None,
+                 threads: int = 1):
         if not isinstance(domain, Domain):
             raise SimcoreInputError(f"{domain!r} is not a simcore.fluid Domain")
+        if not (isinstance(threads, (int, np.integer)) and threads >= 1):
+            raise SimcoreInputError(f"threads {threads!r} must be an integer >= 1")
+        # 1 by default, as a Simulation: studies run one solve per core, and on a loaded
+        # machine two threads were 8x slower (docs/simcore_fluid.md, Speed)
+        self.threads = int(threads)
         domain.check()
         self.domain = domain
         d = domain.dims
@@ -206,10 +213,11 @@ class FlowSolver:
     # ------------------------------------------------------------------ one step
     @property
     def parallel(self) -> bool:
-        """Whether a step takes the parallel kernels (bitwise the serial result): more than
-        one Numba thread (simcore.set_threads / a Simulation's ``threads``) and a grid of
-        at least ``kernels.PARALLEL_MIN_CELLS`` fluid cells."""
-        return self.n_cells >= K.PARALLEL_MIN_CELLS and get_threads() > 1
+        """Whether a step takes the parallel kernels (bitwise the serial result): the
+        solver asked for ``threads`` > 1, Numba has more than one thread in use
+        (simcore.set_threads / a Simulation's ``threads``), and the grid has at least
+        ``kernels.PARALLEL_MIN_CELLS`` fluid cells."""
+        return self.threads > 1 and self.n_cells >= K.PARALLEL_MIN_CELLS and get_threads() > 1
 
     def _step(self, dt: float) -> None:
         q, f, h, s = self.q, self.f, self.h, self.s
