@@ -37,9 +37,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
-from simcore._numba import kernel
+from simcore._numba import FASTMATH, KERNEL, kernel
 from simcore.air import CD_SCHILLER_NAUMANN, drag_coefficient
 from simcore.errors import SimcoreInputError
 from simcore.fluid.grid import G, periodic_copy
@@ -47,6 +48,9 @@ from simcore.fluid.grid import G, periodic_copy
 DRAG_DI_FELICE, DRAG_GIDASPOW, DRAG_SINGLE = 0, 1, 2
 DRAG = {"di_felice": DRAG_DI_FELICE, "gidaspow": DRAG_GIDASPOW, "single": DRAG_SINGLE}
 VOID_FRACTION = {"cell": 0, "smoothed": 1}
+#: kernels that replace numpy divisions: without fastmath's arcp, which would turn a
+#: division by a loop-invariant (the cell volume) into a multiplication by its reciprocal
+exact_kernel = numba.njit(**{**KERNEL, "fastmath": (set(FASTMATH) - {"arcp"}) if FASTMATH else False})
 
 
 # --------------------------------------------------------------------------- closures
@@ -210,14 +214,14 @@ def _cell_velocity(q0, q1, q2, s, uc):
 
 
 @kernel
-def _add_volume(cell, radius, active, out):
-    """Each active particle's volume to the cell of its centre (-1: none)."""
+def _add_volume(cell, vol, active, out):
+    """Each active particle's volume (m^3) to the cell of its centre (-1: none)."""
     for i in range(cell.shape[0]):
         if cell[i] >= 0 and active[i]:
-            out[cell[i]] += 4.0 / 3.0 * math.pi * radius[i] ** 3
+            out[cell[i]] += vol[i]
 
 
-@kernel
+@exact_kernel
 def _reaction(cell, force, vcell, src):
     """Two-way: the air's source per unit volume in each cell, -sum f_i / V (N/m^3)."""
     for i in range(cell.shape[0]):
@@ -228,19 +232,19 @@ def _reaction(cell, force, vcell, src):
 
 
 @kernel
-def _total_force(force, radius, active, rho, gravity, buoyancy, total):
+def _total_force(force, vol, active, rho, gravity, buoyancy, total):
     """What the DEM gets: the fluid force, minus rho V g (hydrostatic buoyancy) if asked,
-    zero for inactive particles."""
+    zero for inactive particles. The volumes come from numpy (its r**3 is a pow, Numba's
+    two multiplications, 1 ulp apart at times)."""
     for i in range(force.shape[0]):
-        vol = 4.0 / 3.0 * math.pi * radius[i] ** 3
         for a in range(3):
             t = force[i, a]
             if buoyancy:
-                t -= rho * vol * gravity[a]
+                t -= rho * vol[i] * gravity[a]
             total[i, a] = t if active[i] else 0.0
 
 
-@kernel
+@exact_kernel
 def _face_means(kc, sc, rho, eps, s, kdrag0, kdrag1, kdrag2, src0, src1, src2):
     """The implicit drag K / (rho eps) and its source S / (rho eps) of the cells, carried
     to the faces as the mean of their two cells (the cell's own value along a one-cell
@@ -339,7 +343,7 @@ class Coupling:
         vol = np.zeros(int(np.prod(d.dims)))
         if self.void_model == "cell":
             c = self._locate(pos, fluid_only=False)
-            _add_volume(c, np.ascontiguousarray(rad), np.ascontiguousarray(act), vol)
+            _add_volume(c, 4.0 / 3.0 * math.pi * np.ascontiguousarray(rad) ** 3, np.ascontiguousarray(act), vol)
         else:
             _deposit_cic(np.ascontiguousarray(pos), np.ascontiguousarray(rad), np.ascontiguousarray(act),
                          d.lo, d.h, self.g, d.dims[0], d.dims[1], d.dims[2], vol)
@@ -412,7 +416,8 @@ class Coupling:
         self.ledger.to_particles += force.sum(axis=0) * dt
         self.ledger.exchanges += 1
         total = np.empty((n, 3))
-        _total_force(force, rad, act, d.rho, np.asarray(self.sim.gravity, dtype=float), self.buoyancy, total)
+        _total_force(force, 4.0 / 3.0 * math.pi * rad ** 3, act, d.rho, np.asarray(self.sim.gravity, dtype=float),
+                     self.buoyancy, total)
         self.forces = force
         self.sim.external_force = total
 
