@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from simcore.devices import winnower_chamber as wc
 from simcore.devices.winnower import run_winnower
 from simcore.devices.winnower_common import WinnowerParams
 from simcore.devices.winnower_dem import run_winnower_dem
@@ -98,6 +99,9 @@ def main(argv=None):
               f"{time.process_time() - t0:.1f} s CPU")
         a.offset = a.offset if a.offset is not None else off
         a.sd = a.sd if a.sd is not None else sd
+    if a.air == "cfd":   # the constants fitted for computed air, unless given or refitted above
+        a.offset = wc.CALIBRATED_SPLITTER_OFFSET if a.offset is None else a.offset
+        a.sd = wc.CALIBRATED_UNFILLED_DENSITY_SD if a.sd is None else a.sd
     extra = {}
     if a.offset is not None:
         extra["splitter_offset_mm"] = a.offset * 1e3
