@@ -173,12 +173,30 @@ def compare_lammps(variant, cells, stage_s, repeats, log=print) -> dict:
     return row
 
 
+def small_bed(stage_s, repeats, log=print) -> dict:
+    """The issue-14 regression line: sphere-steps per CPU second on the 2 k-sphere bed,
+    one thread, Hertz-Mindlin and linear (rolling off), best of ``repeats`` stages of
+    about ``stage_s`` s, the two models' stages alternating."""
+    set_threads(1)
+    sims = {v: make_sim(v, SIZES["2k"], 1) for v in ("hertz_mindlin", "linear")}
+    steps = {v: _steps_for(sim, stage_s) for v, sim in sims.items()}
+    best = {v: 0.0 for v in sims}
+    for _ in range(repeats):
+        for v, sim in sims.items():
+            best[v] = max(best[v], time_ours(sim, steps[v])["particle_steps_per_cpu_s"])
+    row = {"case": "2k_bed_one_thread", "n_particles": sims["linear"].state.n_active,
+           "sphere_steps_per_cpu_s": best, "load_average": os.getloadavg()[0]}
+    log(f"2 k bed, one thread, best of {repeats} (CPU): Hertz-Mindlin {best['hertz_mindlin'] / 1e6:.2f}, linear "
+        f"{best['linear'] / 1e6:.2f} M sphere-steps/s (load average {row['load_average']:.1f})")
+    return row
+
+
 def thread_speedup(variant, cells, stage_s, repeats, log=print) -> dict:
     """Two threads against one on the same bed, stages interleaved."""
     sims = {k: make_sim(variant, cells, k) for k in (1, 2)}  # each compiles and builds once
     set_threads(1)
     steps = _steps_for(sims[1], stage_s)
-    runs = {1: [], 2: []}
+    runs: dict[int, list[dict]] = {1: [], 2: []}
     for _ in range(repeats):
         for k, sim in sims.items():
             set_threads(k)
@@ -228,7 +246,11 @@ def run(quick=False, use_lammps=True, log=print) -> dict:
     variant as a second line, the 2-thread speed-up, scaling and start-up."""
     cells = SIZES["2k"] if quick else SIZES["20k"]
     stage_s, repeats = (1.0, 2) if quick else (8.0, 3)  # ours 8 s: LAMMPS up to 1.6x faster still >= 5 s
-    out = {"cases": [], "summary": {}}
+    out: dict = {"cases": [], "summary": {}}
+    log(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    out["small_bed"] = small_bed(1.0 if quick else 3.0, 3 if quick else 5, log)
+    out["summary"].update({f"{v}_2k_one_thread_sphere_steps_per_cpu_s": r
+                           for v, r in out["small_bed"]["sphere_steps_per_cpu_s"].items()})
     if use_lammps and shutil.which("lmp") is not None:
         for variant in VARIANTS:
             out["cases"].append(compare_lammps(variant, cells, stage_s, repeats, log))
@@ -275,7 +297,7 @@ def bench_clumps(n_side: int = 8, steps: int = 300, repeats: int = 3) -> dict:
             t = time.perf_counter()
             s.step(steps)
             best[kind] = min(best[kind], time.perf_counter() - t)
-    out = {kind: {"spheres": int(s.state.n), "steps": steps, "sphere_steps_per_s": s.state.n * steps / best[kind]}
+    out: dict = {kind: {"spheres": int(s.state.n), "steps": steps, "sphere_steps_per_s": s.state.n * steps / best[kind]}
            for kind, s in sims.items()}
     out["clump_to_sphere_ratio"] = out["clumps"]["sphere_steps_per_s"] / out["spheres"]["sphere_steps_per_s"]
     return out
@@ -283,7 +305,7 @@ def bench_clumps(n_side: int = 8, steps: int = 300, repeats: int = 3) -> dict:
 
 def extras(devices=True, log=print) -> dict:
     """Clumps beside plain spheres (same run), and one full-scale run of each device."""
-    out = {"clumps": bench_clumps()}
+    out: dict = {"clumps": bench_clumps()}
     c = out["clumps"]
     log(f"clumps: {c['clumps']['sphere_steps_per_s']:.4g} sphere-steps/s beside plain spheres "
         f"{c['spheres']['sphere_steps_per_s']:.4g} (ratio {c['clump_to_sphere_ratio']:.2f}, same run)")
@@ -307,6 +329,12 @@ def main(argv=None) -> int:
     log = (lambda s: None) if args.json else print
     res = run(args.quick, not args.no_lammps, log=log)
     res.update(extras(not args.no_devices, log=log))
+    if not args.quick:   # the air solver and the coupled 20 k bed (simcore.fluid.bench; minutes)
+        from simcore.fluid.bench import bench as fluid_bench
+        from simcore.fluid.bench import summary as fluid_summary
+
+        res["fluid"] = fluid_bench(False)
+        res["summary"].update(fluid_summary(res["fluid"]))
     if args.json:
         print(json.dumps(res, indent=1))
     else:

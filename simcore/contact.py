@@ -282,10 +282,11 @@ def _jkr_coefficients(pair, mi, mj, overlap, r_eff, m_eff):
 
 
 @inline_kernel
-def normal_coefficients(pair, mi, mj, overlap, r_eff, m_eff):
+def normal_coefficients(cohesive, pair, mi, mj, overlap, r_eff, m_eff):
     """Elastic normal force (N), normal damping (N s/m), tangential stiffness (N/m) and
     tangential damping (N s/m) of a contact with overlap (m), R* (m) and m* (kg): the
-    switch over the registered laws."""
+    switch over the registered laws. ``cohesive`` False leaves the cohesive laws out of
+    the switch (a pass that knows its table has none: see may_cohere)."""
     code = pair[mi, mj, P_LAW]
     if code == _HERTZ:
         # c_t = c_n sqrt(S_t / S_n): the ratio is a constant of the pair (one square root saved)
@@ -294,7 +295,7 @@ def normal_coefficients(pair, mi, mj, overlap, r_eff, m_eff):
         s_t = 8.0 * pair[mi, mj, P_G_STAR] * root
         c_n = -2.0 * _SQRT_5_6 * pair[mi, mj, P_BETA] * math.sqrt(s_n * m_eff)
         return (2.0 / 3.0) * s_n * overlap, c_n, s_t, c_n * pair[mi, mj, P_T_RATIO]
-    if code == _JKR:
+    if cohesive and code == _JKR:
         return _jkr_coefficients(pair, mi, mj, overlap, r_eff, m_eff)
     k_n = pair[mi, mj, P_KN]
     c_n = 2.0 * pair[mi, mj, P_GAMMA] * math.sqrt(m_eff * k_n)
@@ -302,14 +303,33 @@ def normal_coefficients(pair, mi, mj, overlap, r_eff, m_eff):
 
 
 @inline_kernel
+def may_cohere(pair):
+    """True when some defined pair of the table follows a cohesive law: the force passes
+    then take the kernels that know cohesion (simcore.forces)."""
+    m = pair.shape[0]
+    for i in range(m):
+        for j in range(m):
+            if pair[i, j, P_LAW] == _JKR:
+                return True
+    return False
+
+
+@inline_kernel
 def contact_force(pair, mi, mj, overlap, r_eff, m_eff, nx, ny, nz, vx, vy, vz, hx, hy, hz, dt):
-    """Force on i of one contact and the updated tangential history.
+    """Force on i of one contact and the updated tangential history, any law of the table.
 
     Returns (f_n, ftx, fty, ftz, hx, hy, hz): f_n (N) along n (> 0 pushes i away from j;
     briefly < 0 at the end of a damped contact, or under adhesion), the tangential force
     (N) and the new tangential displacement xi (m).
     """
-    fe, c_n, k_t, c_t = normal_coefficients(pair, mi, mj, overlap, r_eff, m_eff)
+    return law_force(True, pair, mi, mj, overlap, r_eff, m_eff, nx, ny, nz, vx, vy, vz, hx, hy, hz, dt)
+
+
+@inline_kernel
+def law_force(cohesive, pair, mi, mj, overlap, r_eff, m_eff, nx, ny, nz, vx, vy, vz, hx, hy, hz, dt):
+    """contact_force; ``cohesive`` False (a compile-time constant of the caller) for a
+    table without cohesive laws, which takes their branches out of the pair loop."""
+    fe, c_n, k_t, c_t = normal_coefficients(cohesive, pair, mi, mj, overlap, r_eff, m_eff)
     vn = vx * nx + vy * ny + vz * nz
     f_n = fe - c_n * vn
     tvx = vx - vn * nx
@@ -342,7 +362,11 @@ def contact_force(pair, mi, mj, overlap, r_eff, m_eff, nx, ny, nz, vx, vy, vz, h
     ftz = -k_t * hz - c_t * tvz
     ft2 = ftx * ftx + fty * fty + ftz * ftz
     # a cohesive law's friction survives the pull: cap mu (F_n + 2 F_pull), F_pull = P_CAP R*
-    cap = pair[mi, mj, P_MU_S] * (f_n + 2.0 * pair[mi, mj, P_CAP] * r_eff)
+    # (P_CAP is 0 for the other laws, where the cap is mu F_n to the bit)
+    if cohesive:
+        cap = pair[mi, mj, P_MU_S] * (f_n + 2.0 * pair[mi, mj, P_CAP] * r_eff)
+    else:
+        cap = pair[mi, mj, P_MU_S] * f_n
     if cap <= 0.0:
         return f_n, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if ft2 > cap * cap:

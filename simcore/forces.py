@@ -3,9 +3,12 @@
 ``own_forces_range`` sets each active particle's gravity m g (free spheres only: a clump's
 acts on its body), its external force and torque, air drag (simcore.air.air_drag; code 0:
 no air; free spheres only) and wall contacts (the deepest contact per wall, only for walls
-in reach); then ``pair_forces_range`` computes each pair of a half Verlet list once and
-adds the force to both spheres, slab-coloured so that no two threads write one particle
-(see below). Clumps and spheres share this one path.
+in reach); then the pair loop computes each pair of a half Verlet list once and adds
+the force to both spheres, slab-coloured so that no two threads write one particle (see
+below). Clumps and spheres share this one path. The pair loop is written once and
+compiled in four variants (open or periodic, dry or cohesive: ``pair_kind``), the own
+pass in two (dry or cohesive), so that the common open, dry bed runs none of the other
+cases' code per contact.
 
 Geometry of a pair contact: n = (x_i - x_j)/d, overlap = r_i + r_j - d, contact arms
 a_i = r_i - overlap/2 and a_j = r_j - overlap/2, R* = r_i r_j/(r_i + r_j),
@@ -18,9 +21,9 @@ from __future__ import annotations
 
 import math
 
-from simcore._numba import inline_kernel, kernel, prange, twins
+from simcore._numba import inline_kernel, prange, specialise, twins
 from simcore.air import air_drag
-from simcore.contact import contact_force, pull_off_distance, rolling_pair, rolling_torque
+from simcore.contact import law_force, may_cohere, pull_off_distance, rolling_pair, rolling_torque
 from simcore.neighbors import is_periodic, minimum_image
 from simcore.wall_kernels import contact_of_wall, wall_count, wall_material
 
@@ -38,6 +41,13 @@ from simcore.wall_kernels import contact_of_wall, wall_count, wall_material
 # (an air field's kernel_args()), neighbours (see simcore.simulation) and the contact law
 # (pair table of simcore.contact, reach: the law's largest pull-off distance, m).
 
+# Compile-time flags of the force loops (simcore._numba.specialise): each loop is compiled
+# once per combination, so an open, dry bed runs no minimum-image code and no cohesion
+# branch per contact. The values here are those of the general variants.
+PERIODIC = True   # some axis is periodic: minimum-image separations
+COHESIVE = True   # the table has a cohesive law: pull-off cut and the cohesive branches
+
+
 @inline_kernel
 def _sphere_of(i, pos, vel, omega, radius, mass, material):
     """Position (m), velocity (m/s), spin (rad/s), radius (m), mass (kg) and material of
@@ -46,8 +56,7 @@ def _sphere_of(i, pos, vel, omega, radius, mass, material):
             omega[i, 2], radius[i], mass[i], material[i])
 
 
-@kernel
-def own_forces_range(lo, hi, t, dt, particles, walls, air, wall_hist, wall_near, law, gravity):
+def _own_forces(lo, hi, t, dt, particles, walls, air, wall_hist, wall_near, law, gravity):
     """Gravity, the external force, air drag and wall contacts of the active particles
     lo..hi-1: sets (not adds) force, torque and contact_sum; the pair pass adds to them
     afterwards. (A range, not one particle, per call: a call passing thirty arrays costs
@@ -87,7 +96,7 @@ def own_forces_range(lo, hi, t, dt, particles, walls, air, wall_hist, wall_near,
             mat_w = wall_material(walls, w)
             # a cohesive law acts out to its pull-off distance: ask the wall for a sphere that
             # much larger, then take the distance off again
-            gap = pull_off_distance(pair, mat_i, mat_w, ri) if reach > 0.0 else 0.0
+            gap = pull_off_distance(pair, mat_i, mat_w, ri) if COHESIVE and reach > 0.0 else 0.0
             ov, nx, ny, nz, cpx, cpy, cpz, wvx, wvy, wvz = contact_of_wall(walls, w, t, xi, yi, zi, ri + gap)
             if ov <= 0.0:
                 wall_hist[i, w, 0] = 0.0
@@ -102,8 +111,8 @@ def own_forces_range(lo, hi, t, dt, particles, walls, air, wall_hist, wall_near,
             vx = vxi - (sy * nz - sz * ny) - wvx
             vy = vyi - (sz * nx - sx * nz) - wvy
             vz = vzi - (sx * ny - sy * nx) - wvz
-            fn, ftx, fty, ftz, h0, h1, h2 = contact_force(
-                pair, mat_i, mat_w, ov, ri, mi, nx, ny, nz, vx, vy, vz,
+            fn, ftx, fty, ftz, h0, h1, h2 = law_force(
+                COHESIVE, pair, mat_i, mat_w, ov, ri, mi, nx, ny, nz, vx, vy, vz,
                 wall_hist[i, w, 0], wall_hist[i, w, 1], wall_hist[i, w, 2], dt)
             wall_hist[i, w, 0] = h0
             wall_hist[i, w, 1] = h1
@@ -128,15 +137,13 @@ def own_forces_range(lo, hi, t, dt, particles, walls, air, wall_hist, wall_near,
         contact_sum[i] = csum
 
 
-@kernel
-def pair_forces_range(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
+def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
     """Every pair in the half rows of particles order[qlo..qhi-1]: the force on i is added
     to i, its opposite to j. ``box``: the periodic axes (simcore.neighbors.build_half);
     a pair across a seam is taken at its minimum-image separation."""
     (active, pos, vel, omega, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material, drag_factor,
      contact_sum, ext_force, ext_torque, body) = particles
     pair, reach = law
-    periodic = is_periodic(box)
     for q in range(qlo, qhi):
         i = order[q]
         if not active[i]:
@@ -149,13 +156,13 @@ def pair_forces_range(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, 
             dx = xi - pos[j, 0]
             dy = yi - pos[j, 1]
             dz = zi - pos[j, 2]
-            if periodic:
+            if PERIODIC:
                 dx, dy, dz = minimum_image(dx, dy, dz, box)
             d2 = dx * dx + dy * dy + dz * dz
             rj = radius[j]
             rs = ri + rj
             cut = rs
-            if reach > 0.0:  # a cohesive law: the surfaces let go at its pull-off distance
+            if COHESIVE and reach > 0.0:  # the surfaces let go at the law's pull-off distance
                 cut += pull_off_distance(pair, mat_i, material[j], ri * rj / rs)
             if d2 >= cut * cut or d2 == 0.0 or not active[j]:
                 hist[i, k, 0] = 0.0
@@ -181,8 +188,8 @@ def pair_forces_range(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, 
             vy = (vyi - vel[j, 1]) - (sz * nx - sx * nz)
             vz = (vzi - vel[j, 2]) - (sx * ny - sy * nx)
             mat_j = material[j]
-            fn, ftx, fty, ftz, h0, h1, h2 = contact_force(
-                pair, mat_i, mat_j, ov, ri * rj / rs, mi * mj / (mi + mj), nx, ny, nz, vx, vy, vz,
+            fn, ftx, fty, ftz, h0, h1, h2 = law_force(
+                COHESIVE, pair, mat_i, mat_j, ov, ri * rj / rs, mi * mj / (mi + mj), nx, ny, nz, vx, vy, vz,
                 hist[i, k, 0], hist[i, k, 1], hist[i, k, 2], dt)
             hist[i, k, 0] = h0
             hist[i, k, 1] = h1
@@ -220,20 +227,51 @@ def pair_forces_range(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, 
         contact_sum[i] += csum
 
 
+own_forces_dry = specialise(_own_forces, "_dry", COHESIVE=False)
+own_forces_range = specialise(_own_forces, "_general", COHESIVE=True)
+pair_forces_open = specialise(_pair_forces, "_open", PERIODIC=False, COHESIVE=False)
+pair_forces_periodic = specialise(_pair_forces, "_periodic", PERIODIC=True, COHESIVE=False)
+pair_forces_cohesive = specialise(_pair_forces, "_cohesive", PERIODIC=False, COHESIVE=True)
+pair_forces_range = specialise(_pair_forces, "_general", PERIODIC=True, COHESIVE=True)
+
+
+@inline_kernel
+def pair_kind(law, box):
+    """Which pair-loop variant fits: 0 open and dry, 1 periodic, 2 cohesive, 3 both."""
+    return (1 if is_periodic(box) else 0) + (2 if may_cohere(law[0]) else 0)
+
+
+@inline_kernel
+def _pairs_of_slab(kind, qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
+    if kind == 0:
+        pair_forces_open(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
+    elif kind == 1:
+        pair_forces_periodic(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
+    elif kind == 2:
+        pair_forces_cohesive(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
+    else:
+        pair_forces_range(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
+
+
 def _forces_half(n, t, dt, particles, walls, air, neighbours, law, gravity):
     """All forces and torques of one step (time t, s): own forces per particle, then
     the pairs of the half lists, slab-coloured."""
     neigh, nneigh, hist, slab_start, slab_order, pos_build, wall_hist, wall_near, box = neighbours
     chunk = 256
+    kind = pair_kind(law, box)
     for c in prange((n + chunk - 1) // chunk):
-        own_forces_range(c * chunk, min(n, (c + 1) * chunk), t, dt, particles, walls, air, wall_hist, wall_near,
-                         law, gravity)
+        if kind >= 2:
+            own_forces_range(c * chunk, min(n, (c + 1) * chunk), t, dt, particles, walls, air, wall_hist,
+                             wall_near, law, gravity)
+        else:
+            own_forces_dry(c * chunk, min(n, (c + 1) * chunk), t, dt, particles, walls, air, wall_hist, wall_near,
+                           law, gravity)
     nslab = slab_start.shape[0] - 1
     for parity in range(2):
         for h in prange((nslab - parity + 1) // 2):
             s = parity + 2 * h
-            pair_forces_range(slab_start[s], slab_start[s + 1], slab_order, dt, particles, neigh, nneigh, hist, law,
-                              box)
+            _pairs_of_slab(kind, slab_start[s], slab_start[s + 1], slab_order, dt, particles, neigh, nneigh, hist,
+                           law, box)
 
 
 forces_half_serial, forces_half_parallel = twins(_forces_half)

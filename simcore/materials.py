@@ -99,6 +99,7 @@ class Material:
         """E = 2 G (1 + nu), Pa (NaN without elastic constants)."""
         if self.shear_modulus is None:
             return float("nan")
+        assert self.poisson_ratio is not None  # checked with shear_modulus on construction
         return 2.0 * self.shear_modulus * (1.0 + self.poisson_ratio)
 
     def rayleigh_time(self, radius: float) -> float:
@@ -108,6 +109,7 @@ class Material:
         if self.shear_modulus is None:
             raise SimcoreInputError(f"material {self.name} has no shear modulus: it cannot be used with the "
                                     "Hertz-Mindlin model; give shear_modulus and poisson_ratio")
+        assert self.poisson_ratio is not None  # checked with shear_modulus on construction
         return math.pi * radius * math.sqrt(self.density / self.shear_modulus) / (0.1631 * self.poisson_ratio + 0.8766)
 
     def to_dict(self) -> dict:

@@ -514,6 +514,7 @@ class Simulation:
             raise SimcoreInputError(f"duration {duration!r} s must be >= 0")
         wall_clock = _time.perf_counter()
         self._set_time_step()
+        assert self.dt is not None  # set just above
         packed = self._pack_walls()
         air = self.air.kernel_args() if self.air is not None else (0, np.zeros(16), np.zeros(8), np.zeros(3))
         ac, ap, gm, gu = int(air[0]), np.ascontiguousarray(air[1], float), np.ascontiguousarray(air[2], float), \
@@ -590,6 +591,7 @@ class Simulation:
     def step(self, n: int = 1) -> RunResult:
         """Advance exactly ``n`` time steps (the step is fixed on the first call)."""
         self._set_time_step()
+        assert self.dt is not None  # set just above
         return self.run(int(n) * self.dt)
 
     def _blow_up(self, slot: int) -> None:
