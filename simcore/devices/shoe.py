@@ -11,8 +11,11 @@ oscillates sinusoidally with ``amplitude`` and ``frequency`` along a direction
 ``throw_deg`` above the sieve, towards the tail (the source: "the entire domain
 oscillates with a frequency, amplitude and direction according to chaffer"). The air is
 uniform, at ``fan_speed * nominal_air_speed`` m/s along ``air_angle_deg`` above the sieve
-towards the tail (the source's FFV is the factor ``fan_speed``), or an imported CFD field
-(``air_csv``: simcore.air.GriddedAir.from_csv, scaled by ``fan_speed``).
+towards the tail (the source's FFV is the factor ``fan_speed``; ``air = "uniform"``), an
+imported CFD field (``air = "csv"``, ``air_csv``: simcore.air.GriddedAir.from_csv, scaled by
+``fan_speed``), or computed and two-way coupled in the strip (``air = "cfd"``:
+simcore.devices.shoe_cfd, the fan a velocity inlet under the chaffer scaled by FFV, the
+chaffer a moving porous plate; no air angle is set there).
 
 Particles: grain as spheres of the volume-equivalent radius of a wheat kernel (the grain
 material of the vibrating-screen source); straw as rigid clumps of simcore.clumps
@@ -34,8 +37,9 @@ Scale: ``preset = "full"`` is the source's feed per metre of width on a 200 mm w
 ``length`` long segment; ``"quick"`` (tests, quick studies) a 60 mm x 0.4 m strip fed at
 ``quick_feed_scale`` of the mass rate for at most 1.6 s; ``"trend"`` (the Figure 9 tests)
 a ``TREND_SIEVE`` = 0.4 m x 40 mm strip fed at ``TREND_FEED_SCALE`` = 0.3 of the feed per
-metre for ``trend_run_time`` (1.2 s; 2.4 s gives the developed mat). One calibrated
-global constant: ``air_angle_deg`` = 80 deg. Why these presets, the calibration and the
+metre for ``trend_run_time`` (1.2 s; 2.4 s gives the developed mat); ``"figure9"`` the
+trend strip for FIGURE9_RUN_TIME = 2.4 s (the developed mat: the preset of shoe_ccd.toml).
+One calibrated global constant on uniform air: ``air_angle_deg`` = 80 deg. Why these presets, the calibration and the
 measured Figure 9 tables: simcore/devices/README.md, section "Cleaning shoe".
 
 Entry point for a DOE plan: :func:`simulate`; richer API: :class:`ShoeParams`,
@@ -377,7 +381,9 @@ def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0, vtk_dir=
         def each(t):
             if air_snaps is not None and len(snaps.entries) > written[0]:
                 written[0] = len(snaps.entries)
-                air_snaps.write(t)   # the air at the particle snapshot's time
+                # the air of the exchange the particle snapshot fell in (held over it),
+                # under the snapshot's own time
+                air_snaps.write(snaps.entries[-1][0])
         out = air.run(p.run_time, progress=progress, each=each)
         res = _Ran(out["n_lost"], out["wall_time"])
     else:
@@ -434,13 +440,10 @@ def _fed_mass(sim: ClumpSimulation) -> dict:
 def _draw_air(ax, plane: dict) -> None:
     """The computed air under the particles: speed map and streamlines in the sieve's
     plane (x-z, mean over the strip's width), mm and m/s."""
-    x, z = plane["x"] * 1e3, plane["z"] * 1e3
-    u, w = plane["u"].T, plane["w"].T
-    speed = np.hypot(u, w)
-    im = ax.pcolormesh(x, z, speed, shading="nearest", cmap="Blues", alpha=0.8)
-    if speed.max() > 0:
-        ax.streamplot(x, z, u, w, color="#404040", linewidth=0.5, density=1.0, arrowsize=0.5)
-    ax.figure.colorbar(im, ax=ax, label="air speed / (m/s)", shrink=0.8)
+    from simcore.fluid.io import draw_speed_streamlines
+
+    draw_speed_streamlines(ax, plane["x"] * 1e3, plane["z"] * 1e3, plane["u"].T, plane["w"].T, cmap="Blues",
+                           density=1.0, line_colour="#404040", label="air speed / (m/s)")
 
 
 def _draw(res: ShoeResult):

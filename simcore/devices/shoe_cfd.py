@@ -219,12 +219,14 @@ class ShoeAir:
                 "eps": self.solver.eps[d.inner].mean(axis=1).copy()}
 
     def chaffer_speed(self) -> float:
-        """Mean air speed up through the chaffer (its layer's +z faces), m/s."""
+        """Mean superficial air speed up through the chaffer (eps u over its layer's +z
+        faces; div(eps u) = 0 is what continuity keeps, with grain in the layer), m/s."""
         d = self.domain
         m = np.zeros(d.dims, dtype=bool)
         m[d.inner] = True
         m &= d.porous_axis == 2
-        return float(self.solver.q[2][m].mean())
+        sv = self.solver
+        return float((sv.eps_face[2] * sv.q[2])[m].mean())
 
     def info(self) -> dict:
         d = self.domain
