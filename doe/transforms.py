@@ -197,17 +197,23 @@ def boxcox_llf(lam: float, y: np.ndarray, X: np.ndarray, q: np.ndarray | None = 
     then ``z - q q'z``, two matrix-vector products instead of a least-squares solve).
     """
     y = np.asarray(y, dtype=float)
-    n = y.size
     z = np.log(y) if lam == 0 else (y ** lam - 1.0) / lam
     if q is None:
         q = np.linalg.qr(X)[0]
+    return _profile_llf(z, q, lam, float(np.sum(np.log(y))))
+
+
+def _profile_llf(z: np.ndarray, q: np.ndarray, lam: float, sum_log: float) -> float:
+    """Box-Cox profile log-likelihood from the transformed response z and an orthonormal
+    basis q of the model's columns (SSE = |z|^2 - |q'z|^2, one matrix-vector product)."""
+    n = z.size
     qz = q.T @ z
     zz = float(z @ z)
     sse = zz - float(qz @ qz)
     if sse < 1e-6 * zz:  # cancellation: take the residual itself
         r = z - q @ qz
         sse = float(r @ r)
-    return -0.5 * n * np.log(sse / n) + (lam - 1.0) * float(np.sum(np.log(y)))
+    return -0.5 * n * np.log(sse / n) + (lam - 1.0) * sum_log
 
 
 _GRID = np.linspace(-3.0, 3.0, 121)
@@ -347,13 +353,7 @@ def boxcox_search(y, X, k: float = 0.0, level: float = 0.95, grid=_GRID, q=None)
     def llf(lam):
         """boxcox_llf with ln(y + k) computed once (the grid's formula: expm1)."""
         z = logy if lam == 0 else np.expm1(lam * logy) / lam
-        qz = q.T @ z
-        zz = float(z @ z)
-        sse = zz - float(qz @ qz)
-        if sse < 1e-6 * zz:  # cancellation: take the residual itself
-            r = z - q @ qz
-            sse = float(r @ r)
-        return -0.5 * n * np.log(sse / n) + (lam - 1.0) * sum_log
+        return _profile_llf(z, q, lam, sum_log)
 
     ll = _llf_grid(grid, yk, q)
     # ln SSE of the geometric-mean-scaled transform (Design-Expert's Box-Cox plot axis)

@@ -51,6 +51,23 @@ def _field(case, name, dims, internal, boundary):
     _write(case, f"0/{name}", cls, name, body + "}\n")
 
 
+def _simple_k_epsilon_numerics(case: str) -> None:
+    """fvSchemes and fvSolution of the steady k-epsilon cases (plane jet and chamber): SIMPLE,
+    linearUpwind for U, upwind for k and epsilon."""
+    _write(case, "system/fvSchemes", "dictionary", "fvSchemes",
+           "ddtSchemes { default steadyState; }\ngradSchemes { default Gauss linear; }\n"
+           "divSchemes { default none; div(phi,U) bounded Gauss linearUpwind grad(U); div(phi,k) bounded Gauss upwind;"
+           " div(phi,epsilon) bounded Gauss upwind; div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n"
+           "laplacianSchemes { default Gauss linear corrected; }\ninterpolationSchemes { default linear; }\n"
+           "snGradSchemes { default corrected; }\nwallDist { method meshWave; }\n")
+    _write(case, "system/fvSolution", "dictionary", "fvSolution",
+           "solvers\n{\n p { solver GAMG; smoother GaussSeidel; tolerance 1e-07; relTol 0.1; }\n"
+           " \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-07; relTol 0.1; }\n}\n"
+           "SIMPLE { nNonOrthogonalCorrectors 0; consistent no; residualControl { p 1e-4; U 1e-5; "
+           "\"(k|epsilon)\" 1e-5; } }\n"
+           "relaxationFactors { fields { p 0.3; } equations { U 0.7; \"(k|epsilon)\" 0.7; } }\n")
+
+
 def _control(case, app, end, dt, write):
     _write(case, "system/controlDict", "dictionary", "controlDict",
            f"application {app};\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\nendTime {end};\n"
@@ -123,18 +140,7 @@ def jet_case(case, cps, length, half, U=10.0, B=0.02, nu=1.5e-5, iters=2000):
            f"(0 1 9 8) (6 14 15 7)); }}\n"
            f" frontAndBack {{ type empty; faces ({fb}); }}\n);\nmergePatchPairs ();\n")
     _control(case, "simpleFoam", iters, 1, iters)
-    _write(case, "system/fvSchemes", "dictionary", "fvSchemes",
-           "ddtSchemes { default steadyState; }\ngradSchemes { default Gauss linear; }\n"
-           "divSchemes { default none; div(phi,U) bounded Gauss linearUpwind grad(U); div(phi,k) bounded Gauss upwind;"
-           " div(phi,epsilon) bounded Gauss upwind; div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n"
-           "laplacianSchemes { default Gauss linear corrected; }\ninterpolationSchemes { default linear; }\n"
-           "snGradSchemes { default corrected; }\nwallDist { method meshWave; }\n")
-    _write(case, "system/fvSolution", "dictionary", "fvSolution",
-           "solvers\n{\n p { solver GAMG; smoother GaussSeidel; tolerance 1e-07; relTol 0.1; }\n"
-           " \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-07; relTol 0.1; }\n}\n"
-           "SIMPLE { nNonOrthogonalCorrectors 0; consistent no; residualControl { p 1e-4; U 1e-5; "
-           "\"(k|epsilon)\" 1e-5; } }\n"
-           "relaxationFactors { fields { p 0.3; } equations { U 0.7; \"(k|epsilon)\" 0.7; } }\n")
+    _simple_k_epsilon_numerics(case)
     _write(case, "constant/transportProperties", "dictionary", "transportProperties",
            f"transportModel Newtonian;\nnu [0 2 -1 0 0 0 0] {nu};\n")
     _write(case, "constant/turbulenceProperties", "dictionary", "turbulenceProperties",
@@ -219,18 +225,7 @@ def chamber_case(case, chamber, iters=5000, walls="low_re", intensity=0.05):
            f" outlet {{ type patch; faces ({xface(0, 1)} {xface(1, 1)} {xface(2, 1)}); }}\n"
            f" frontAndBack {{ type empty; faces ({fb}); }}\n);\nmergePatchPairs ();\n")
     _control(case, "simpleFoam", iters, 1, iters)
-    _write(case, "system/fvSchemes", "dictionary", "fvSchemes",
-           "ddtSchemes { default steadyState; }\ngradSchemes { default Gauss linear; }\n"
-           "divSchemes { default none; div(phi,U) bounded Gauss linearUpwind grad(U); div(phi,k) bounded Gauss upwind;"
-           " div(phi,epsilon) bounded Gauss upwind; div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n"
-           "laplacianSchemes { default Gauss linear corrected; }\ninterpolationSchemes { default linear; }\n"
-           "snGradSchemes { default corrected; }\nwallDist { method meshWave; }\n")
-    _write(case, "system/fvSolution", "dictionary", "fvSolution",
-           "solvers\n{\n p { solver GAMG; smoother GaussSeidel; tolerance 1e-07; relTol 0.1; }\n"
-           " \"(U|k|epsilon)\" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-07; relTol 0.1; }\n}\n"
-           "SIMPLE { nNonOrthogonalCorrectors 0; consistent no; residualControl { p 1e-4; U 1e-5; "
-           "\"(k|epsilon)\" 1e-5; } }\n"
-           "relaxationFactors { fields { p 0.3; } equations { U 0.7; \"(k|epsilon)\" 0.7; } }\n")
+    _simple_k_epsilon_numerics(case)
     nu = d.mu / d.rho
     _write(case, "constant/transportProperties", "dictionary", "transportProperties",
            f"transportModel Newtonian;\nnu [0 2 -1 0 0 0 0] {nu:.9g};\n")
