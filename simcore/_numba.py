@@ -37,17 +37,19 @@ import os
 import sys
 import types
 from functools import cache
+from typing import Any, Literal
 
 import numba
 from numba import njit, prange  # noqa: F401  (re-exported for the kernels)
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 
-FASTMATH = {"contract", "arcp", "afn", "nsz"} if os.environ.get("SIMCORE_FASTMATH", "1") != "0" else False
+FASTMATH: set[str] | Literal[False] = (
+    {"contract", "arcp", "afn", "nsz"} if os.environ.get("SIMCORE_FASTMATH", "1") != "0" else False)
 
 #: options for scalar helpers and serial kernels
-KERNEL = dict(cache=True, fastmath=FASTMATH, nogil=True, error_model="numpy")
+KERNEL: dict[str, Any] = dict(cache=True, fastmath=FASTMATH, nogil=True, error_model="numpy")
 #: options for the per-particle parallel loops
-PARALLEL = dict(cache=True, fastmath=FASTMATH, nogil=True, parallel=True, error_model="numpy")
+PARALLEL: dict[str, Any] = dict(cache=True, fastmath=FASTMATH, nogil=True, parallel=True, error_model="numpy")
 
 
 
@@ -88,8 +90,8 @@ def source_tree_hash(module: str, path: str) -> str:
     top-level package that it imports, transitively, in a fixed order."""
     top = module.split(".")[0]
     pkg = sys.modules.get(top)
-    root = os.path.dirname(os.path.abspath(pkg.__file__)) if pkg is not None and getattr(pkg, "__file__", None) \
-        and "." in module else None
+    pkg_file = getattr(pkg, "__file__", None) if pkg is not None else None
+    root = os.path.dirname(os.path.abspath(pkg_file)) if pkg_file and "." in module else None
     seen = {os.path.abspath(path): module}
     todo = [(module, os.path.abspath(path))]
     while todo and root is not None:
@@ -180,9 +182,11 @@ def specialise(fn, suffix: str, **constants):
 
 def set_threads(threads: int | None) -> int:
     """Use ``threads`` Numba threads (None: all available); returns the number in use."""
+    # numba.config sets NUMBA_NUM_THREADS through its globals(): invisible to numba's stubs
+    most = int(vars(numba.config)["NUMBA_NUM_THREADS"])
     if threads is None:
-        threads = numba.config.NUMBA_NUM_THREADS
-    threads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+        threads = most
+    threads = max(1, min(int(threads), most))
     numba.set_num_threads(threads)
     return threads
 

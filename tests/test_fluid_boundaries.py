@@ -43,3 +43,23 @@ def test_fan_curve_must_fall():
     d = Domain((0, 0, 0), (0.6, 0.1, 0.05), (60, 4, 1))
     with pytest.raises(SimcoreInputError, match="flow rising and pressure falling"):
         d.fan("x-", [(0.0, 10.0), (1.0, 20.0)])
+
+
+def test_a_sieve_plate_among_the_walls_becomes_its_porous_layer():
+    """add_walls turns a SievePlate into the porous plate of its hole fraction (it called
+    the open_area_fraction property, a TypeError). Square 4 mm holes at 10 mm pitch on a
+    100 x 50 mm plate: 9 x 5 fit, open area 45 x 16 mm^2 / 5000 mm^2 = 0.144 (by hand)."""
+    from simcore.walls import SievePlate
+
+    def domain():
+        return Domain((0, 0, 0), (0.6, 0.1, 0.05), (60, 4, 1))
+
+    sieve = SievePlate((0.3, 0.05, 0.025), (0, 0.1, 0), (0, 0, 0.05), aperture="square", aperture_size=0.004,
+                       pitch=0.01)
+    by_walls = domain().add_walls([sieve])
+    by_hand = domain().add_porous_plate((0.3, 0.05, 0.025), (0, 0.1, 0), (0, 0, 0.05), open_area=0.144,
+                                        thickness=0.01, hole=0.004)
+    assert by_walls.log[-1]["porous"][3] == pytest.approx(0.144, rel=1e-12)
+    assert np.count_nonzero(by_walls.porous_res) > 0
+    assert np.allclose(by_walls.porous_res, by_hand.porous_res, rtol=1e-12, atol=0)
+    assert np.array_equal(by_walls.porous_axis, by_hand.porous_axis)

@@ -102,6 +102,8 @@ def shoe_cfd_benchmark(run_time: float = 2.4) -> dict:
     c, w = time.process_time(), time.perf_counter()
     res = run_shoe({"preset": "figure9", "air": "cfd", "duration": run_time, "mog_feed_rate": 1.79}, seed=1)
     fed = res.fed_mass
+    if res.air is None:   # a run on computed air always records its air
+        raise RuntimeError("run_shoe on air = 'cfd' returned no air record")
     return {"device": "shoe", "case": f"cfd, figure9 preset, {run_time:g} s (air {res.air['cpu_air_s']:.0f} s)",
             "cpu_s": time.process_time() - c, "wall_s": time.perf_counter() - w,
             "particles": int(res.events.shape[0] + len(res.final["grain_pos"]) + len(res.final["straw_com"])),

@@ -445,8 +445,9 @@ def build_simulation(p: ScreenParams, seed: int, materials=None):
     sim.add_wall(Plate(tuple(0.5 * top * nrm), tuple(w * across), tuple(top * nrm),
                        motion=motion, name="front"))
     half = 0.5 * w - 0.02
-    box = {"lo": (0.03, -half, 0.04), "hi": (0.18, half, 0.10), "feeds": tuple(_feeds(p)), "stop": p.feed_stop}
-    sim.add_factory(ClumpFactory(**box) if p.particles == "clump" else Factory(**box))
+    box_lo, box_hi, feeds = (0.03, -half, 0.04), (0.18, half, 0.10), tuple(_feeds(p))
+    sim.add_factory(ClumpFactory(box_lo, box_hi, feeds, stop=p.feed_stop) if p.particles == "clump"
+                    else Factory(box_lo, box_hi, feeds, stop=p.feed_stop))
     if p.air != "none":
         sim.set_air(_air(p, u, nrm))
     sensor = _ScreenSensor(p, u, nrm, t_settle=min(0.15, 0.5 * p.run_time),

@@ -223,9 +223,10 @@ def params_from_mapping(params: Mapping[str, float | str]) -> ShoeParams:
     return ShoeParams.from_plan(params)
 
 
-def exits(p: ShoeParams, length: float, top: float) -> list:
+def exits(p: ShoeParams, length: float, top: float) -> tuple[list[Exit], tuple[float, float, float]]:
     """The ways out, in order: through the sieve (1 cm below its lowest position, which
-    the sieve can no longer reach), over the tail, blown out of the top."""
+    the sieve can no longer reach), over the tail, blown out of the top; and the unit
+    vector along the sieve (downhill to the tail)."""
     a = math.radians(p.inclination)
     u = (math.cos(a), 0.0, math.sin(a))
     nrm = np.array([-math.sin(a), 0.0, math.cos(a)])
@@ -379,7 +380,7 @@ def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0, vtk_dir=
         written = [0]
 
         def each(t):
-            if air_snaps is not None and len(snaps.entries) > written[0]:
+            if air_snaps is not None and snaps is not None and len(snaps.entries) > written[0]:
                 written[0] = len(snaps.entries)
                 # the air of the exchange the particle snapshot fell in (held over it),
                 # under the snapshot's own time

@@ -159,13 +159,14 @@ def _snapshots(folder, every, t_end, species, t0, pos, vel, radius, mass, dfac, 
         from simcore.fluid.io import write_vtr
         # the computed air beside the grains, in their frame (solver y, z = device z, y)
         write_vtr(plane_field(p.chamber())[0], os.path.join(folder, "winnower_air.vtr"), axes=(0, 2, 1))
+    code, prm, meta, uvw = air
     entries = []
     for k, ts in enumerate(np.arange(every, t_end + 1e-12, every)):
         sel = np.flatnonzero(t0 <= ts)
         ps, vs = pos[sel].copy(), vel[sel].copy()
         oc = np.zeros(sel.size, dtype=np.int64)
         tl = np.zeros(sel.size)
-        _fly(ps, vs, t0[sel], radius[sel], mass[sel], dfac[sel], *air, p.dt, float(ts),
+        _fly(ps, vs, t0[sel], radius[sel], mass[sel], dfac[sel], code, prm, meta, uvw, p.dt, float(ts),
              x_split, -p.splitter_depth, p.device_length, oc, tl)
         name = f"winnower_particles_{k:05d}.vtp"
         write_particles(os.path.join(folder, name), ps, radius[sel], vs, species[sel],

@@ -19,9 +19,12 @@ repeated over the outlet depth across y (still air outside it).
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import os
 from dataclasses import asdict, dataclass
+from types import ModuleType
+from typing import TypedDict
 
 import numpy as np
 
@@ -29,11 +32,20 @@ from simcore.air import DragLaw, GriddedAir
 from simcore.errors import SimcoreInputError
 
 try:
-    import fcntl
+    fcntl: ModuleType | None = importlib.import_module("fcntl")
 except ImportError:       # not POSIX: concurrent workers may solve the same field twice
     fcntl = None
 
-STEADY = {"tol": 2e-3, "max_steps": 40_000, "cfl": 0.5}   # pseudo-time convergence of a field
+
+class SteadyOptions(TypedDict):
+    """Keyword arguments of FlowSolver.steady."""
+
+    tol: float
+    max_steps: int
+    cfl: float
+
+
+STEADY: SteadyOptions = {"tol": 2e-3, "max_steps": 40_000, "cfl": 0.5}   # pseudo-time convergence of a field
 ENV_CACHE = "SIMCORE_AIR_CACHE"
 # The model's two constants on computed air, fitted to runs 3, 6 and 16 of Table 4 only
 # (benchmarks/winnower_table4.py --calibrate; simcore/devices/README.md)
@@ -142,6 +154,8 @@ def to_device_frame(solver, depth: float, drag: DragLaw | None = None, turbulenc
     (x, y, z) are the device's (x, z, y). A plane field is repeated over ``depth``."""
     d = solver.domain
     c = solver.cell_velocity()                      # (nx, nz_dev, ny_dev, 3) in solver axes
+    origin: tuple[float, ...]
+    spacing: tuple[float, ...]
     if d.shape[2] == 1:
         uvw = np.zeros((c.shape[0], 2, c.shape[1], 3))
         uvw[:, :, :, 0] = c[:, None, :, 0, 0]

@@ -116,7 +116,8 @@ def _insert(sim, batch, pos0, vel0, radius, species, drag, index_of_id):
     act = np.flatnonzero(st.active[:st.n])
     others_p = st.pos[act]
     others_r = st.radius[act]
-    placed_p, placed_r = [], []
+    placed_p: list[np.ndarray] = []
+    placed_r: list[float] = []
     for k in batch:
         p = pos0[k].copy()
         for _ in range(100):

@@ -93,7 +93,7 @@ def _threads(n=256, steps=30, repeats=5):
     d.side("y+", "wall", (1.0, 0.0, 0.0)).side("x+", "outlet")   # an outlet: no pinned cell
     s = FlowSolver(d, threads=2)
     dt = s.stable_dt(0.5)
-    best = {}
+    best: dict[int, dict[str, float]] = {}
     try:
         for th in (1, 2):
             set_threads(th)

@@ -242,7 +242,7 @@ class Domain:
         sieves = [w for w in walls if isinstance(w, SievePlate)]
         solids = [w for w in walls if not isinstance(w, SievePlate)]
         for w in sieves:
-            self.add_porous_plate(w.center, w.edge_u, w.edge_v, open_area=w.open_area_fraction(),
+            self.add_porous_plate(w.center, w.edge_u, w.edge_v, open_area=w.open_area_fraction,
                                   thickness=float(self.h.min()), hole=w.aperture_size)
         if not solids:
             return self

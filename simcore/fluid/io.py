@@ -99,7 +99,7 @@ def plane_of(solver, plane: str = "xy", index: int | None = None):
     k = d.shape[c] // 2 if index is None else int(index)
     if not 0 <= k < d.shape[c]:
         raise SimcoreInputError(f"plane index {index} is outside 0..{d.shape[c] - 1}")
-    sl = [slice(None)] * 3
+    sl: list[slice | int] = [slice(None)] * 3
     sl[c] = k
     v = solver.cell_velocity()[tuple(sl)]
     if a > b:

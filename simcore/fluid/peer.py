@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Any
 
 import numpy as np
 
@@ -404,7 +405,10 @@ def _read_vectors(case):
     last = max(times, key=float)
     text = open(os.path.join(case, last, "U")).read()
     body = text.split("internalField", 1)[1]
-    n = int(re.search(r"nonuniform\s+List<vector>\s+(\d+)", body).group(1))
+    found = re.search(r"nonuniform\s+List<vector>\s+(\d+)", body)
+    if found is None:
+        raise RuntimeError(f"{os.path.join(case, last, 'U')}: no nonuniform List<vector> internalField")
+    n = int(found.group(1))
     start = body.index("(", body.index(str(n))) + 1
     vals = re.findall(r"\(([^()]*)\)", body[start - 1:])[:n]
     return np.array([[float(x) for x in v.split()] for v in vals])
@@ -458,16 +462,17 @@ def compare_jet(cps, length, half, workdir):
                          -0.5 * B + (np.arange(ns) + 0.5) * B / ns,
                          0.5 * B + (np.arange(ny_side) + 0.5) * (half - 0.5) * B / ny_side])
     xcell = (np.arange(nx) + 0.5) / cps
-    um_of, bw_of = [], []
+    um_rows: list[float] = []
+    bw_rows: list[float] = []
     yf = np.linspace(yc[0], yc[-1], 2001)
     for x in xs:
         col = np.array([np.interp(x, xcell, ux[j]) for j in range(ux.shape[0])])
         prof = np.interp(yf, yc, col)
         m = prof.max()
         sel = yf[prof >= 0.5 * m]
-        um_of.append(m / 10.0)
-        bw_of.append(0.5 * (sel.max() - sel.min()) / B)
-    um_of, bw_of = np.array(um_of), np.array(bw_of)
+        um_rows.append(m / 10.0)
+        bw_rows.append(0.5 * (sel.max() - sel.min()) / B)
+    um_of, bw_of = np.array(um_rows), np.array(bw_rows)
     keep = xs >= 4
     cpu_us, it_us = min(ours)
     cells = nx * (2 * ny_side + ns)
@@ -528,7 +533,7 @@ def main(argv=None) -> int:
     work = args.out or tempfile.mkdtemp(prefix="simcore_peer_")
     n = 32 if args.quick else 64
     cell = 0.01 if args.quick else 0.005
-    rep = {"openfoam": shutil.which("icoFoam"), "cases": work}
+    rep: dict[str, Any] = {"openfoam": shutil.which("icoFoam"), "cases": work}
     if "cavity" in args.case:
         rep["cavity_re100"] = compare_cavity(n, work)
     if "jet" in args.case:

@@ -87,7 +87,7 @@ class FlowSolver:
         self.res = [np.zeros(d) for _ in range(3)]   # porous resistance on faces (1/m)
         self.kdrag = [np.zeros(d) for _ in range(3)]  # particle drag on faces, K / (rho eps) (1/s)
         self.damp = [np.zeros(d) for _ in range(3)]   # res |u_lag| + kdrag (1/s), implicit
-        self._damp_dt = None                            # dt of the Poisson coefficients (None: plain)
+        self._damp_dt: float | None = None             # dt of the Poisson coefficients (None: plain)
         self._damp_dirty = False
         self.unknown = [unknown_faces(domain, a) for a in range(3)]
         self.idx = [np.flatnonzero(m.reshape(-1)).astype(np.int64) for m in self.unknown]
@@ -357,7 +357,7 @@ class FlowSolver:
         """Volume flow (m^3/s) through a side of the box, positive outwards."""
         a = "xyz".index(side[0])
         n = self.domain.shape[a]
-        sl = list(self.domain.inner)
+        sl: list[slice | int] = list(self.domain.inner)
         sl[a] = G - 1 if side[1] == "-" else n + G - 1
         area = float(np.prod([self.h[b] for b in range(3) if b != a]))
         flow = float(self.q[a][tuple(sl)].sum()) * area

@@ -23,12 +23,14 @@ Checks (``cases``), each against a computation that is not the screen's own outp
 
 from __future__ import annotations
 
+from typing import Any
+
 from simcore.verify.base import Case, bound_case, relative_case
 
 SPEED_TOL = 0.15
 TABLE3 = ([{"amplitude": a * 1e-3} for a in (20.0, 25.0, 30.0, 35.0)]
           + [{"frequency": f} for f in (3.0, 5.0, 6.0)])
-CHARGE = {"preset": "strip", "feed_time": 0.25, "duration": 2.0}
+CHARGE: dict[str, Any] = {"preset": "strip", "feed_time": 0.25, "duration": 2.0}
 
 
 def sieve_mean_speed(amplitude: float, frequency: float) -> float:

@@ -116,6 +116,8 @@ def bookkeeping(fan_speed: float = 1.0, run_time: float = 0.3, seed: int = 1) ->
 
     r = run_shoe({**BASE, "fan_speed": fan_speed, "duration": run_time, "mog_feed_rate": 2.4}, seed=seed)
     a = r.air
+    if a is None:   # a run on computed air always records its air
+        raise RuntimeError("run_shoe on air = 'cfd' returned no air record")
     gave, took = np.array(a["impulse_to_particles"]), np.array(a["impulse_from_air"])
     err = float(np.abs(gave - took).max() / max(np.abs(gave).max(), 1e-300))
     out = [bound_case("shoe cfd: impulse to particles = impulse from air (rel.)", 0.0, err, err, 1e-9)]
