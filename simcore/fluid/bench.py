@@ -128,7 +128,7 @@ def _coupled_20k(steps=200, interval=20):
     """simcore.bench's 20 k line (19 652 Hertz-Mindlin spheres, r = 1.5 mm, FCC in a
     box of planes), DEM alone and two-way coupled to air entering through the floor at
     0.5 m/s on a grid of about three diameters (9 mm) cells."""
-    from simcore.bench import SIZES, fcc_bed, make_sim
+    from simcore.bench_bed import SIZES, fcc_bed, make_sim
     from simcore.fluid import Domain, FlowSolver
     from simcore.fluid.coupling import Coupling
 
