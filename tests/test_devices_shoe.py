@@ -199,6 +199,30 @@ def test_cfd_picture_and_vtk_of_the_field_beside_the_particles(cfd_run, tmp_path
     np.testing.assert_allclose(times, ptimes[: len(times)])
 
 
+def _check_feed_rate(r):
+    """The straw placed over the run is the nominal rate x time: every straw due placed
+    (whole straws, a margin of 2 %) and the fed MOG mass = q_MOG x width x feed scale x
+    time to 8 % (the straws' size factors scatter by sd 0.1: their volume by about 30 %
+    each, 2-3 % over the 150-300 straws of these runs)."""
+    p = r.params
+    for sp in ("straight_straw", "bent_straw"):
+        c = r.feed_counts[sp]
+        assert c["placed"] >= 0.98 * c["due"] > 0, (sp, c)
+    mog = r.fed_mass["straight_straw"] + r.fed_mass["bent_straw"]
+    nominal = p.mog_feed_rate * p.sieve[1] * p.feed_scale * p.run_time
+    assert mog == pytest.approx(nominal, rel=0.08), mog / nominal
+    assert r.fed_mass["bent_straw"] / mog == pytest.approx(p.bent_share, abs=0.05)
+
+
+@cfd
+def test_straw_feed_places_the_nominal_rate_at_both_figure9_feeds(cfd_run):
+    # the old feed box (120 mm x 50 mm, straws leaving it at 0.3 m/s) placed 49 % of the
+    # straws due at q_MOG 2.4 by 0.5 s and 92 % at q_MOG 1.2 (seed 1, FFV 1, computed
+    # air), so the two feeds of Figure 9 differed by 1.36x instead of 2x
+    _check_feed_rate(cfd_run[0])
+    _check_feed_rate(run_shoe({**CFD_RUN, "mog_feed_rate": 1.2}, seed=1))
+
+
 def _lone_particles(fan_speed, run_time=0.25):
     """One straight straw and one grain released at rest 60 mm over the middle of the
     chaffer in the shoe's computed air (no feed): their heights after ``run_time``."""

@@ -79,6 +79,18 @@ SPECIES = ("grain", "straight_straw", "bent_straw")
 # Verlet skin, m: the oscillating box moves every particle ~0.1 mm a step, so a skin of a
 # fraction of a radius would rebuild the lists every few steps
 SKIN = 3e-3
+# The straw feed box (ClumpFactory: each straw placed on its bounding sphere, 10 mm radius
+# for a 20 mm straw, so a 40 mm strip holds one across). What it can place per second is
+# about its floor area x the straws' speed out of it / a bounding sphere's volume, not its
+# height; a 120 mm x 50 mm box at 0.3 m/s down placed 40-58 % of the figure9 strip's
+# straws over a run (simcore/devices/README.md, "the straw feed"): the box is now over the
+# front FEED_LENGTH (or 0.3 of a longer sieve), FEED_HEIGHT tall, and the straw leaves it
+# at STRAW_FEED_VELOCITY (1 m/s down: the fall from a stratification pan's end some 50 mm
+# above the mat; the source feeds "in two alternating layers above the stratification pan").
+FEED_LENGTH = 0.2
+FEED_HEIGHT = 0.1
+STRAW_FEED_VELOCITY = (0.3, 0.0, -1.0)
+GRAIN_FEED_VELOCITY = (0.3, 0.0, -0.3)
 TOP = 0.25   # m above the sieve: the blown-out line, the side walls' height and the air's top
 
 
@@ -243,6 +255,8 @@ class ShoeResult:
     mog_through: %, grain_loss_of_fed: grain over the tail / grain fed (whole run), %,
     fed_mass and left_mass: kg per species (left: through, tail, blown), seed, wall_time s.
     escaped: spheres that left the domain box without passing the sensor (0 in a sound run).
+    feed_counts: per species, the particles due by the end (the feed's rate x its time,
+    whole particles) and those its factory placed (fewer when its box was full).
     air: on computed air, the grid, the coupling's counts and impulses, the air's CPU
     seconds and the field in the sieve's plane at the end (simcore.devices.shoe_cfd).
     events: (t s, species, outcome 0 through / 1 tail / 2 blown, mass kg, s m) per
@@ -263,6 +277,7 @@ class ShoeResult:
     wall_time: float
     escaped: int = 0
     air: dict | None = None
+    feed_counts: dict | None = None
 
     def responses(self) -> dict[str, float]:
         out = {"grain_loss": self.grain_loss, "purity": self.purity, "mog_through": self.mog_through,
@@ -327,19 +342,19 @@ def build_simulation(p: ShoeParams, seed: int):
         rate = mog * share / (rho_s * tpl.volume * c3)
         if rate > 0:
             feeds.append(ClumpFeed(name, tpl.scaled(p.straw_scale), rate, p.straw_scale_sd / p.straw_scale,
-                                   velocity=(0.3, 0.0, -0.3)))
+                                   velocity=STRAW_FEED_VELOCITY))
     half = 0.5 * width - 0.001
     r_bound = max(f.template.bounding_radius for f in feeds) * (1 + 3 * max(f.scale_sd for f in feeds))
-    box_h = max(0.05, 2.2 * r_bound)
     # the front wall sweeps +-A cos(throw) along x: feed behind its rearmost position
     x0 = p.amplitude * math.cos(b) + 0.005
-    x_feed = x0 + max(0.12, 0.3 * length)
+    x_feed = x0 + max(FEED_LENGTH, 0.3 * length)
+    box_h = max(FEED_HEIGHT, 2.2 * r_bound)
     sim.add_factory(ClumpFactory((x0, -half, 0.03), (x_feed, half, 0.03 + box_h), feeds, stop=p.run_time,
                                  name="straw"))
     if p.run_time > p.start_grain:   # a run that ends before the grain's start feeds straw only
         sim.add_factory(Factory(lo=(x0, -half, 0.04 + box_h), hi=(x_feed, half, 0.08 + box_h),
                                 feeds=(Feed("grain", grain_rate_mass / m_grain, r_g, radius_sd=p.grain_sd,
-                                            velocity=(0.3, 0.0, -0.3)),),
+                                            velocity=GRAIN_FEED_VELOCITY),),
                                 start=p.start_grain, stop=p.run_time, name="grain"))
     speed = p.fan_speed * p.nominal_air_speed
     drag = DragLaw(rho_air=1.184, mu_air=1.85508e-5)  # seed 001 Table 1, 20 C
@@ -409,6 +424,13 @@ def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0, vtk_dir=
             for k, name in enumerate(SPECIES)}
     mog_fed = fed_mass["straight_straw"] + fed_mass["bent_straw"]
     final = sim.bodies()
+    feed_counts = {}
+    start = {"straw": 0.0, "grain": p.start_grain}   # the factories of build_simulation
+    for fac in sim.factories:
+        span = max(0.0, sim.time - start[fac.name])
+        for f in fac.feeds:
+            feed_counts[f.species] = {"due": int(math.floor(f.rate * span + 1e-9)),
+                                      "placed": int(fac.inserted[f.species])}
     return ShoeResult(
         params=p, seed=int(seed),
         grain_loss=100.0 * lost_win / left_win if left_win > 0 else float("nan"),
@@ -421,7 +443,8 @@ def run_shoe(params: ShoeParams | Mapping | None = None, seed: int = 0, vtk_dir=
         final={"straw_com": final["com"], "straw_axis": final["axis"], "straw_species": final["species"],
                "grain_pos": sim.state.pos[: sim.state.n][sim.state.active[: sim.state.n] & sim.free_sphere_mask()]},
         wall_time=res.wall_time, escaped=int(res.n_lost),
-        air=None if air is None else {**air.info(), "plane": air.plane(), "cpu_total_s": out["cpu_total"]})
+        air=None if air is None else {**air.info(), "plane": air.plane(), "cpu_total_s": out["cpu_total"]},
+        feed_counts=feed_counts)
 
 
 @dataclass(frozen=True)
