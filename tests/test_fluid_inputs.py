@@ -59,10 +59,13 @@ def test_cfl_and_diffusion_limits():
         s.advance(0.01, dt=1e-2)
 
 
-def test_divergence_names_time_step_and_cell():
-    s = FlowSolver(_cavity(n=16, re=1e4))
-    with pytest.raises(SimcoreInputError, match=r"diverged at t = .* s, step \d+: .* at cell \(\d+, \d+, 0\)"):
-        s.steady(cfl=30.0, max_steps=2000)
+@pytest.mark.parametrize("method", ["march", "local"])
+def test_divergence_names_time_step_and_cell(method):
+    # cfl 30: diffusion number 15 on a viscous cavity (the Courant number is capped by the
+    # donor-cell weight, so a fast cavity no longer blows up)
+    s = FlowSolver(_cavity(n=16, re=1.0))
+    with pytest.raises(SimcoreInputError, match=r"diverged at t = [0-9.e+-]+ s, step \d+: .* at cell \(\d+, \d+, 0\)"):
+        s.steady(cfl=30.0, max_steps=2000, method=method)
 
 
 def test_no_convergence_in_budget():

@@ -40,22 +40,48 @@ def _max_diff(a, b):
 @pytest.mark.parametrize("make, tol, limit", [
     (lambda: _cavity(100, 32), 1e-6, 1e-5),     # measured 1e-7
     (lambda: _cavity(1000, 48), 1e-5, 1e-4),
-    (_jet, 1e-3, 1e-2),                         # measured 7.8e-3
+    (_jet, 1e-3, 2e-2),                         # measured 1.2e-2 (the march: 1.6e-2 from a tol 1e-5 field)
     (_chamber, 2e-5, 2e-4),                     # measured 3.1e-5
 ], ids=["cavity100", "cavity1000", "plane_jet", "chamber"])
 def test_local_steps_converge_to_the_march_field(make, tol, limit):
     march, local = make(), make()
-    rm = march.steady(tol=tol, max_steps=100_000)
+    rm = march.steady(tol=tol, max_steps=100_000, method="march")
     rl = local.steady(tol=tol, max_steps=100_000, method="local")
     assert rl.converged and rl.residual < tol
     assert rl.max_divergence < 1e-12
     assert _max_diff(march, local) < limit
     # the local field is a steady state of the march: it does not move from there
     before = [q.copy() for q in local.q]
-    local.steady(tol=tol, max_steps=100_000, min_steps=40)
+    local.steady(tol=tol, max_steps=100_000, min_steps=40, method="march")
     assert max(float(np.abs(local.q[i] - before[i]).max()) for i in range(3)) / local.u_ref < limit
     if march.turbulence is None:
         assert rl.steps < rm.steps
+
+
+def test_local_is_the_default_method():
+    a, b = _cavity(100, 16), _cavity(100, 16)
+    ra = a.steady(tol=1e-5)
+    rb = b.steady(tol=1e-5, method="local")
+    assert ra.steps == rb.steps and all(np.array_equal(a.q[i], b.q[i]) for i in range(3))
+
+
+@pytest.mark.parametrize("method", ["march", "local"])
+def test_steady_field_does_not_depend_on_the_step(method):
+    # the donor-cell weight is fixed (kernels.UPWIND), so a smaller pseudo-time step
+    # (cfl 0.5 -> 0.15) gives the same steady field to the tolerance (measured 9e-10 U
+    # march, 3e-8 local); with the old weight (1.1 x the Courant number) the two fields
+    # differed by 6.4e-2 U here, by either method
+    a, b = _cavity(1000, 16), _cavity(1000, 16)
+    a.steady(tol=1e-7, max_steps=200_000, cfl=0.5, method=method)
+    b.steady(tol=1e-7, max_steps=200_000, cfl=0.15, method=method)
+    assert _max_diff(a, b) < 1e-5
+
+
+def test_bad_upwind_weight():
+    d = Domain((0, 0, 0), (1, 1, 1), (8, 8, 1))
+    for bad in (0.0, 1.5, "0.3", float("nan")):
+        with pytest.raises(SimcoreInputError, match="upwind"):
+            FlowSolver(d, upwind=bad)
 
 
 def test_local_cavity_re1000_against_ghia():

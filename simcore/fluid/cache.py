@@ -24,8 +24,10 @@ VERSION = 1  # the layout of the stored files
 #: discretisation, a boundary or wall treatment, the turbulence model) changes the field a
 #: given input produces, so that a field stored by an older solver is recomputed, never
 #: reused. History: 1, no wall functions (fields stored before this entry carry no
-#: "solver" entry at all); 2, log-law wall functions for k-epsilon (simcore.fluid.wall).
-SOLVER_VERSION = 2
+#: "solver" entry at all); 2, log-law wall functions for k-epsilon (simcore.fluid.wall);
+#: 3, a fixed donor-cell weight (kernels.UPWIND, was 1.1 x the Courant number) and local
+#: pseudo-time steps as the default steady method.
+SOLVER_VERSION = 3
 
 
 def key_of(domain, turbulence, options: dict) -> dict:

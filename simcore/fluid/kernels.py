@@ -5,8 +5,9 @@ the strides of the three axes in that flat index. A velocity component ``a`` liv
 the +a faces of the cells: ``q[m]`` is the face between cell m and cell m + s_a.
 The discretisation is the one of Griebel, Dornseifer and Neunhoeffer (Numerical
 Simulation in Fluid Dynamics, SIAM 1998, ch. 3), written once for any component:
-conservative advection as a blend of central differences and donor cell (weight gamma,
->= the largest Courant number, which makes the explicit step stable), viscous stress as
+conservative advection as a blend of central differences and donor cell (weight gamma:
+the fixed UPWIND in a steady solve, whose step keeps the Courant number below it, which
+makes the explicit step stable), viscous stress as
 div(nu grad q) with a cell-varying viscosity (laminar + eddy).
 
 The loops over faces and cells are written once with ``prange`` and compiled serial and
@@ -26,6 +27,15 @@ import numba
 
 from simcore._numba import FASTMATH, KERNEL, PARALLEL, kernel, prange, twins
 
+#: the donor-cell (upwind) weight gamma of the advection blend (Griebel et al. 1998): a
+#: fixed share, so that a steady field does not depend on the pseudo-time step; a step
+#: keeps its Courant number below gamma / COURANT_MARGIN (their stability condition,
+#: gamma >= max |u| dt / h). Chosen on the winnower chamber against OpenFOAM
+#: (docs/simcore_fluid.md, Advection blend).
+UPWIND = 0.25
+#: a step's Courant number stays below gamma / COURANT_MARGIN: the field may speed up
+#: between two step choices (every ``check_every`` steps)
+COURANT_MARGIN = 1.1
 #: fewest fluid cells for which a step uses the parallel kernels
 PARALLEL_MIN_CELLS = 4096
 

@@ -30,6 +30,9 @@ from simcore.fluid.poisson import Poisson
 from simcore.fluid.result import SolveResult, not_converged
 from simcore.fluid.steady import local_steady
 
+UPWIND = K.UPWIND
+COURANT_MARGIN = K.COURANT_MARGIN
+
 
 class FlowSolver:
     """The air of a domain: velocity on the faces, pressure in the cells.
@@ -39,12 +42,19 @@ class FlowSolver:
     taken out); a body force per unit mass can be given as ``body`` (m/s^2, e.g. the
     pressure gradient that drives a periodic channel). ``threads`` > 1 lets a step take
     the parallel kernels when Numba has that many threads (simcore.set_threads).
+    ``upwind``: the donor-cell weight gamma of the advection, in (0, 1] (0 would be
+    central differences, 1 donor cell); a steady solve limits its step to Courant number
+    ``upwind / COURANT_MARGIN``, a transient step with a larger Courant number C takes
+    gamma = COURANT_MARGIN C for stability.
     """
 
     def __init__(self, domain: Domain, turbulence=None, body=(0.0, 0.0, 0.0), u_ref: float | None = None,
-                 threads: int = 1):
+                 threads: int = 1, upwind: float = UPWIND):
         if not isinstance(domain, Domain):
             raise SimcoreInputError(f"{domain!r} is not a simcore.fluid Domain")
+        if not (isinstance(upwind, (int, float, np.floating)) and 0.0 < float(upwind) <= 1.0):
+            raise SimcoreInputError(f"upwind (donor-cell weight) {upwind!r} must be a number in (0, 1]")
+        self.upwind = float(upwind)
         if not (isinstance(threads, (int, np.integer)) and threads >= 1):
             raise SimcoreInputError(f"threads {threads!r} must be an integer >= 1")
         # 1 by default, as a Simulation: studies run one solve per core, and on a loaded
@@ -168,14 +178,20 @@ class FlowSolver:
         for a in range(3):
             self.eps_face[a][...] = 0.5 * (self.eps + np.roll(self.eps, -1, axis=a)) if self.dims[a] > 1 else self.eps
 
+    @property
+    def courant_max(self) -> float:
+        """The largest Courant number at which the blend keeps its fixed weight ``upwind``."""
+        return self.upwind / COURANT_MARGIN
+
     def stable_dt(self, cfl: float = 0.5) -> float:
-        """Largest step with Courant number ``cfl`` and diffusion number ``cfl``/2."""
+        """Largest step with Courant number min(``cfl``, ``courant_max``) and diffusion
+        number ``cfl``/2."""
         umax = max(max(float(np.abs(q).max()) for q in self.q), self.u_ref)
         active = [a for a in range(3) if not (self.domain.periodic[a] and self.domain.shape[a] == 1)]
         hmin = float(self.h[active].min())
         inv_h2 = float(sum(1.0 / self.h[a] ** 2 for a in active))
         num = float(self.nu.max())
-        return min(cfl * hmin / umax, 0.5 * cfl / (num * inv_h2))
+        return min(min(cfl, self.courant_max) * hmin / umax, 0.5 * cfl / (num * inv_h2))
 
     def check_dt(self, dt: float) -> None:
         active = [a for a in range(3) if not (self.domain.periodic[a] and self.domain.shape[a] == 1)]
@@ -210,7 +226,9 @@ class FlowSolver:
         self._poisson_for(dt)
         flat = [x.reshape(-1) for x in q]
         cmax = max(K.max_abs_all(flat[a]) * dt / h[a] for a in range(3))
-        gam = min(1.0, 1.1 * cmax)
+        # the fixed weight while the step allows it (every steady step); a faster
+        # transient step takes the weight its Courant number needs
+        gam = max(self.upwind, min(1.0, COURANT_MARGIN * cmax))
         nu = self.nu.reshape(-1)
         for a in range(3):
             b, c = (a + 1) % 3, (a + 2) % 3
@@ -262,12 +280,12 @@ class FlowSolver:
                            self.n_cells, self.max_divergence())
 
     def steady(self, tol: float = 1e-5, max_steps: int = 20000, cfl: float = 0.5, check_every: int = 20,
-               min_steps: int = 50, method: str = "march") -> SolveResult:
+               min_steps: int = 50, method: str = "local") -> SolveResult:
         """Pseudo-transient march to a steady state: stops when the largest change of
         any velocity per unit time, made dimensionless with U_ref^2 / L_ref, is below
         ``tol``; SimcoreInputError if that does not happen within ``max_steps``.
-        ``method``: "march" (one global step) or "local" (a step per face, the same
-        steady equations: simcore.fluid.steady)."""
+        ``method``: "local" (a step per face: simcore.fluid.steady; the default, faster)
+        or "march" (one global step); both solve the same steady equations."""
         if method == "local":
             return local_steady(self, tol, max_steps, cfl, check_every, min_steps)
         if method != "march":
@@ -281,6 +299,9 @@ class FlowSolver:
         dt = self.stable_dt(cfl)
         for it in range(max_steps):
             if it % check_every == 0:
+                if it > 0:
+                    # before a new step from a field that may have blown up since the check
+                    self._blow_up_check("steady solve")
                 if self.domain.fans and it > 0:
                     fan_change = self._follow_fan_curves()
                 dt = self.stable_dt(cfl)

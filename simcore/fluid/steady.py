@@ -93,7 +93,9 @@ class LocalSteps:
 
     def __init__(self, solver, cfl: float):
         self.solver = solver
-        self.cfl = float(cfl)
+        # the per-cell Courant bound: the blend's fixed weight must stay above it
+        self.cfl = min(float(cfl), solver.courant_max)
+        self.march_cfl = float(cfl)
         self.local_cfl = float(cfl)
         self.ratio = 1.0
         d = solver.dims
@@ -107,7 +109,7 @@ class LocalSteps:
     def refresh(self) -> None:
         s = self.solver
         dom = s.domain
-        self.dt_global = s.stable_dt(self.cfl)
+        self.dt_global = s.stable_dt(self.march_cfl)
         qf = [x.reshape(-1) for x in s.q]
         courant = np.empty(s.n_cells)
         total = np.empty(s.n_cells)
@@ -177,10 +179,11 @@ def _step(solver, ls: LocalSteps, gam: float) -> None:
 
 
 def _gamma(solver, dt: float) -> float:
-    """The donor-cell weight of the global march at its step dt (FlowSolver._step)."""
+    """The donor-cell weight of the global march at its step dt (FlowSolver._step): the
+    solver's fixed ``upwind`` at every step a steady solve takes."""
     flat = [x.reshape(-1) for x in solver.q]
     cmax = max(K.max_abs_all(flat[a]) * dt / solver.h[a] for a in range(3))
-    return min(1.0, 1.1 * cmax)
+    return max(solver.upwind, min(1.0, K.COURANT_MARGIN * cmax))
 
 
 def local_steady(solver, tol: float = 1e-5, max_steps: int = 20000, cfl: float = 0.5, check_every: int = 20,
@@ -217,6 +220,8 @@ def local_steady(solver, tol: float = 1e-5, max_steps: int = 20000, cfl: float =
         dt = ls.dt_global
         while solver.time < t_end and steps < max_steps:
             if steps % check_every == 0:
+                if steps > 0:
+                    solver._blow_up_check("steady solve")
                 dt = solver.stable_dt(cfl)
                 if solver._porous:
                     solver.update_damping()
@@ -226,6 +231,9 @@ def local_steady(solver, tol: float = 1e-5, max_steps: int = 20000, cfl: float =
         settled = -1
         for it in range(max_steps - steps):
             if it % check_every == 0:
+                # a field that blew up after the last check would give NaN steps and a
+                # singular pressure matrix at the refresh: name the cell instead
+                solver._blow_up_check("steady solve")
                 if solver.domain.fans and it > 0:
                     fan_change = solver._follow_fan_curves()
                 if solver._porous:
