@@ -3,7 +3,8 @@ Screening System Based on DEM-CFD Coupled Rice Seed Testing Platform", MDPI, 202
 27 settings, model R_L beside the source's, Pearson r, RMSE and the first-order effects.
 
     python benchmarks/winnower_table4.py --air cfd [--calibrate [--fit-runs 3,7,11]] [--model dilute|dem]
-        [--cell-mm H] [--chamber-depth-mm D] [--seeds 1,2,3] [--only 3,4,8]
+        [--cell-mm H] [--chamber-depth-mm D] [--outlets closed|open] [--port closed|open] [--top wall|open]
+        [--seeds 1,2,3] [--only 3,4,8]
 
 ``--calibrate`` refits the model's two constants (splitter offset, unfilled density sd)
 by a grid search on three runs only, by default 3, 7 and 11 (the centre point and the
@@ -11,6 +12,8 @@ lowest and highest removal rate with the port at 200 mm and 60 mm, where only th
 and the air speed change; ``--fit-runs`` names others: the computed air's constants were
 fitted to 3, 6 and 16) and prints them; the table then uses the values given by
 ``--offset`` and ``--sd`` (default: the calibrated constants of the chosen air).
+``--outlets``, ``--port`` and ``--top`` open the chamber's outlets 1 and 2, its drop port
+and its roof (WinnowerParams chamber_outlets, chamber_port, chamber_top).
 The model column is the mean of random seeds 1-3 (``--seeds``) at the source's feed, as
 the source's values are means of three repetitions.
 """
@@ -87,6 +90,9 @@ def main(argv=None):
     ap.add_argument("--sd", type=float, default=None, help="unfilled density sd")
     ap.add_argument("--cell-mm", type=float, default=None)
     ap.add_argument("--chamber-depth-mm", type=float, default=None, help="> 0: the 3-D chamber (air cfd)")
+    ap.add_argument("--outlets", default=None, choices=("closed", "open"), help="chamber_outlets (air cfd)")
+    ap.add_argument("--top", default=None, choices=("wall", "open"), help="chamber_top (air cfd)")
+    ap.add_argument("--port", default=None, choices=("closed", "open"), help="chamber_port (air cfd)")
     ap.add_argument("--seeds", default="1,2,3", help="random seeds of each row, comma-separated")
     ap.add_argument("--only", default="", help="run orders to compute (comma-separated; default all 27)")
     a = ap.parse_args(argv)
@@ -96,6 +102,12 @@ def main(argv=None):
         GRID["cfd_cell_mm"] = a.cell_mm
     if a.chamber_depth_mm is not None:
         GRID["chamber_depth_mm"] = a.chamber_depth_mm
+    if a.outlets is not None:
+        GRID["chamber_outlets"] = a.outlets
+    if a.top is not None:
+        GRID["chamber_top"] = a.top
+    if a.port is not None:
+        GRID["chamber_port"] = a.port
     t0 = time.process_time()
     if a.calibrate:
         fit_runs = tuple(int(x) for x in a.fit_runs.split(","))

@@ -157,3 +157,43 @@ def test_device_picture_on_computed_air(cache, tmp_path):
 
     path = render_png(_light(unfilled_rate=40.0), tmp_path / "w.png", seed=1)
     assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_open_port_and_outlets_pass_air_and_conserve_mass(tmp_path):
+    # the device's chamber (1 m x 250 mm) at the centre point's width, 6 m/s, 10 mm cells.
+    # The jet entrains, so the chamber under the roof is below the room's pressure and
+    # the still air of the room is drawn in through an open drop port, at total pressure
+    # 0: by Bernoulli its speed is sqrt(2 |p| / rho), well below the jet's (the under-
+    # pressure is a fraction of the jet's dynamic pressure); what the inlet and the
+    # openings take in leaves through the outlets (mass, on the solver's face fluxes)
+    base = dict(section_width=0.05, air_speed=6.0, cell=0.01)
+    q_in = 6.0 * 0.05 * 0.15
+    port, _, _ = wc.plane_field(wc.Chamber(**base, port_x=0.2, port_size=0.02), tmp_path)
+    v_port = -port.flux("y+") / (0.02 * 0.15)
+    assert 0.2 < v_port < 0.8 * 6.0
+    assert port.flux("y-") == 0.0 and abs(sum(port.flux(s) for s in ("x-", "x+", "y+"))) < 1e-3 * q_in
+    # the port's air blows down under the port (the grains' path), not along the jet
+    u, _, w = wc.to_device_frame(port, 0.15).velocity_at(np.array([[0.2, 0.0, 0.12]]))[0]
+    assert w < -0.2 * v_port and abs(u) < abs(w)
+    # outlets 1 and 2 and the roof open (p = 0): air passes through both
+    opened, _, _ = wc.plane_field(wc.Chamber(**base, outlets="open", top="open"), tmp_path)
+    assert abs(opened.flux("y-")) > 0.05 * q_in and abs(opened.flux("y+")) > 0.05 * q_in
+    assert abs(sum(opened.flux(s) for s in ("x-", "x+", "y-", "y+"))) < 1e-3 * q_in
+
+
+def test_bad_port_and_outlets():
+    with pytest.raises(SimcoreInputError, match="chamber_outlets"):
+        simulate({"air": "cfd", "chamber_outlets": "ajar"}, 0)
+    with pytest.raises(SimcoreInputError, match="chamber_top"):
+        wc.Chamber(section_width=0.04, air_speed=6.0, top="ajar").check()
+    with pytest.raises(SimcoreInputError, match="not inside the chamber"):
+        wc.Chamber(section_width=0.04, air_speed=6.0, length=0.3, port_x=0.31, port_size=0.02).check()
+
+
+def test_open_port_keeps_the_distances_signs(cache):
+    # with the drop port open (the room's air drawn in above the port) R_L still falls
+    # with both distances of the port (the source's signs, -15.7 and -14.2 per coded unit)
+    r = {(c, b): run_winnower(_light(chamber_port="open", horizontal_distance=c, vertical_distance=b),
+                              seed=5).removal_rate for c, b in ((0.15, 0.03), (0.25, 0.03), (0.15, 0.09))}
+    assert r[(0.15, 0.03)] - r[(0.25, 0.03)] > 2.0, r
+    assert r[(0.15, 0.03)] - r[(0.15, 0.09)] > 2.0, r

@@ -6,11 +6,16 @@ simcore.fluid, solved once per distinct (section width, air speed, chamber) and 
 The flow is plane, in the jet's x-z plane (the solver is 2-D with one cell across): the
 air inlet is a slot of height ``section_width`` in the back wall (x = 0, centred on
 z = 0); the roof (z = ``roof``) and the collection plane over outlets 1 and 2 (z =
--``floor``) are walls; the air outlet is the far end (x = ``length``, p = 0). The drop
-port is a hole of the port's size in the roof and is not an air boundary (it passes
-grains, not a measurable air flow). The chosen dimensions are argued in
-simcore/devices/README.md. The chamber does not depend on the horizontal or vertical
-distance of the port, so a 27-run Box-Behnken study needs 9 fields (3 widths x 3 speeds).
+-``floor``) are walls by default; the air outlet is the far end (x = ``length``, p = 0).
+The drop port is a hole for grains only, unless ``port_size`` > 0 opens a roof slot above
+it through which the room's air enters at total pressure 0 (a fan curve of Bernoulli's
+loss: an inflow at static p = 0 would gain its kinetic energy for nothing). ``outlets =
+"open"`` and ``top = "open"`` make the collection plane and the roof static p = 0
+openings (the solver's outlet, both ways: an upper bound of the air they let in). The
+chosen dimensions and what each opening does are in simcore/devices/README.md. The closed
+chamber does not depend on the horizontal or vertical distance of the port, so a 27-run
+Box-Behnken study needs 9 fields (3 widths x 3 speeds); with the port open, 27 (x 3
+horizontal distances).
 
 In the device's frame the field is a GriddedAir: x along the jet, z up, the plane field
 repeated over the outlet depth across y (still air outside it).
@@ -47,6 +52,8 @@ class SteadyOptions(TypedDict):
 
 STEADY: SteadyOptions = {"tol": 2e-3, "max_steps": 40_000, "cfl": 0.5}   # pseudo-time convergence of a field
 ENV_CACHE = "SIMCORE_AIR_CACHE"
+OUTLETS = ("closed", "open")   # the collection plane over outlets 1 and 2: a wall, or open (p = 0)
+TOPS = ("wall", "open")        # the roof: a wall, or open (p = 0)
 # The model's two constants on computed air, fitted to runs 3, 6 and 16 of Table 4 only
 # (benchmarks/winnower_table4.py --calibrate; simcore/devices/README.md)
 CALIBRATED_SPLITTER_OFFSET = 0.16       # m, splitter edge downstream of the port centre
@@ -68,8 +75,24 @@ class Chamber:
     # air inlet (depth x section_width) centred in it, cells of cell_across along y
     across: float = 0.0
     cell_across: float = 0.02
+    # the collection plane over outlets 1 and 2: "closed" (a wall: the collectors are
+    # closed boxes) or "open" (p = 0: the source's Figure 2 names them outlets, beside the
+    # air-flow outlet 3, so air may leave or enter through them)
+    outlets: str = "closed"
+    # the roof: "wall", or "open" (p = 0: the rig of the source's Figure 7a blows into the
+    # room, under the conveyor belt that drops the grains)
+    top: str = "wall"
+    # the drop port as an air boundary: port_size > 0 opens a slot of the roof (p = 0) of
+    # that length along x, centred on port_x, across the whole plane field (0: closed)
+    port_x: float = 0.0
+    port_size: float = 0.0
+    port_bc: str = "total"      # "total": the room's air enters at total pressure 0; "static": p = 0
 
     def check(self) -> None:
+        if self.outlets not in OUTLETS:
+            raise SimcoreInputError(f"winnower chamber_outlets {self.outlets!r} is not one of {', '.join(OUTLETS)}")
+        if self.top not in TOPS:
+            raise SimcoreInputError(f"winnower chamber_top {self.top!r} is not one of {', '.join(TOPS)}")
         if not self.air_speed > 0:
             raise SimcoreInputError(f"winnower air = 'cfd' needs air_speed > 0, got {self.air_speed!r} m/s")
         if self.section_width / 2 >= min(self.floor, self.roof):
@@ -80,6 +103,10 @@ class Chamber:
             raise SimcoreInputError(
                 f"winnower chamber_depth {self.across * 1e3:g} mm is shallower than the air inlet's depth "
                 f"{self.depth * 1e3:g} mm (outlet_depth); use 0 for the plane chamber or at least the inlet's depth")
+        if self.port_size > 0 and not (0.5 * self.port_size < self.port_x < self.length - 0.5 * self.port_size):
+            raise SimcoreInputError(
+                f"winnower drop port at x = {self.port_x * 1e3:g} mm (size {self.port_size * 1e3:g} mm) is not "
+                f"inside the chamber's roof (0 to {self.length * 1e3:g} mm)")
         n = round(self.section_width / self.cell)
         if n < 2:
             raise SimcoreInputError(
@@ -106,6 +133,24 @@ class Chamber:
             d = Domain((0.0, -self.floor, -half), (nx * h, -self.floor + nz * h, half), (nx, nz, ny))
             d.inlet("x-", (self.air_speed, 0.0, 0.0), lo=(0.0, -a, -b), hi=(0.0, a, b))
         d.side("x+", "outlet")
+        if self.outlets == "open":
+            d.outlet("y-")      # solver y- is the device's collection plane z = -floor
+        if self.top == "open":
+            d.outlet("y+")      # solver y+ is the roof
+        elif self.port_size > 0:
+            # a tiny widening so that round-off does not drop a cell whose centre lies on the edge
+            e = 0.5 * self.port_size + 1e-3 * h
+            b = 0.5 * self.depth if self.across else 0.0    # 3-D: across the inlet's depth
+            lo, hi = (self.port_x - e, 0.0, -b if b else d.lo[2]), (self.port_x + e, 0.0, b if b else d.hi[2])
+            if self.port_bc == "static":
+                d.outlet("y+", lo=lo, hi=hi)
+            else:
+                # the room's still air enters at total pressure 0: static p = -rho v^2 / 2 under
+                # the port, written as a fan curve (pressure rise -rho/2 (Q/area)^2; no
+                # inflow when the chamber is above the room's pressure there)
+                area = self.port_size * (2 * b if b else self.depth)
+                q = np.linspace(0.0, 4.0 * self.air_speed * area, 41)
+                d.fan("y+", np.column_stack([q, -0.5 * d.rho * (q / area) ** 2 - 1e-9 * q]), lo=lo, hi=hi)
         return d
 
     def key(self) -> dict:

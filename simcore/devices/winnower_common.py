@@ -90,6 +90,15 @@ class WinnowerParams(DeviceParams):
     chamber_depth: float = number(0.0, "m", 0.0, 2.0, "0: plane chamber air (one cell across); > 0: 3-D chamber "
                                   "this deep across the jet, the air inlet centred in it (air = cfd)",
                                   plan="chamber_depth_mm", scale=1e-3, source="not given")
+    chamber_outlets: str = choice("closed", ("closed", "open"), "outlets 1 and 2 for the chamber air: `closed`: the "
+                                  "collection plane is a wall (closed collector boxes); `open`: static p = 0 "
+                                  "there, air enters or leaves freely (air = cfd)", plan="chamber_outlets")
+    chamber_top: str = choice("wall", ("wall", "open"), "the chamber roof for the chamber air: a `wall`, or `open` "
+                              "(static p = 0, as over an open rig) (air = cfd)", plan="chamber_top")
+    chamber_port: str = choice("closed", ("closed", "open"), "the drop port for the chamber air: `closed` (a hole "
+                               "for grains only), or `open`: a roof slot port_size long above the port, through "
+                               "which the room's still air enters at total pressure 0 (air = cfd)",
+                               plan="chamber_port")
     cfd_cell_across: float = number(0.02, "m", 0.002, 0.1, "grid cell across the jet of the 3-D chamber air",
                                     plan="cfd_cell_across_mm", scale=1e-3)
     dt: float = number(5e-4, "s", 1e-6, 5e-3, "step of the dilute flight (an unfilled grain relaxes in ~20 ms)")
@@ -123,7 +132,10 @@ class WinnowerParams(DeviceParams):
         from simcore.devices.winnower_chamber import Chamber
         return Chamber(section_width=self.section_width, air_speed=self.air_speed, depth=self.outlet_depth,
                        floor=self.splitter_depth, roof=self.chamber_roof, length=self.chamber_length,
-                       cell=self.cfd_cell, across=self.chamber_depth, cell_across=self.cfd_cell_across)
+                       cell=self.cfd_cell, across=self.chamber_depth, cell_across=self.cfd_cell_across,
+                       outlets=self.chamber_outlets, top=self.chamber_top,
+                       port_x=self.horizontal_distance if self.chamber_port == "open" else 0.0,
+                       port_size=self.port_size if self.chamber_port == "open" else 0.0)
 
     @property
     def feed_duration(self) -> float:
