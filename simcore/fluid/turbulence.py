@@ -21,11 +21,13 @@ zero for a uniform nu_t and small in a jet).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from simcore._numba import kernel, prange, twins
 from simcore.errors import SimcoreInputError
 from simcore.fluid.grid import FLUID, INLET, WALL, periodic_copy
+from simcore.fluid.kernels import _twins_exact_division
 from simcore.fluid.wall import (
     E_WALL,
     KAPPA_WALL,
@@ -68,40 +70,51 @@ def _transport(cells, phi, uc, vc, wc, nu_d, src, sink, h, s, dt, out):
         out[m] = v if v > 1e-14 else 1e-14
 
 
+@numba.njit(inline="always")
+def _grad(q, m, sa, sb, h, b, diag):
+    """d q / d x_b at the centre of cell m (q on the +a faces): the one-sided difference
+    across the cell for b = a, the central difference of the face-pair means otherwise;
+    0 along an axis of one periodic cell (stride 0)."""
+    if sb == 0:
+        return 0.0
+    # h[b] read here, not hoisted out of the cell loop: a loop-invariant divisor becomes a
+    # multiplication by its reciprocal under fastmath's arcp (see kernels.py)
+    if diag:
+        return (q[m] - q[m - sa]) / h[b]
+    cp = 0.5 * (q[m + sb] + q[m + sb - sa])
+    cm = 0.5 * (q[m - sb] + q[m - sb - sa])
+    return (cp - cm) / (2.0 * h[b])
+
+
 def _strain2(cells, u, v, w, h, s, out):
-    """2 S_ij S_ij at the cell centres (1/s^2), from the face velocities."""
+    """2 S_ij S_ij at the cell centres (1/s^2), from the face velocities (the gradient in
+    nine scalars: a per-cell 3 x 3 array was a heap allocation per cell)."""
+    s0, s1, s2 = s[0], s[1], s[2]
     for n in prange(cells.shape[0]):
         m = cells[n]
-        g = np.zeros((3, 3))
-        for a in range(3):
-            if a == 0:
-                q = u
-            elif a == 1:
-                q = v
-            else:
-                q = w
-            sa = s[a]
-            for b in range(3):
-                sb = s[b]
-                if sb == 0:
-                    continue
-                if b == a:
-                    g[a, b] = (q[m] - q[m - sa]) / h[a]
-                else:
-                    cp = 0.5 * (q[m + sb] + q[m + sb - sa])
-                    cm = 0.5 * (q[m - sb] + q[m - sb - sa])
-                    g[a, b] = (cp - cm) / (2.0 * h[b])
+        g00 = _grad(u, m, s0, s0, h, 0, True)
+        g01 = _grad(u, m, s0, s1, h, 1, False)
+        g02 = _grad(u, m, s0, s2, h, 2, False)
+        g10 = _grad(v, m, s1, s0, h, 0, False)
+        g11 = _grad(v, m, s1, s1, h, 1, True)
+        g12 = _grad(v, m, s1, s2, h, 2, False)
+        g20 = _grad(w, m, s2, s0, h, 0, False)
+        g21 = _grad(w, m, s2, s1, h, 1, False)
+        g22 = _grad(w, m, s2, s2, h, 2, True)
         acc = 0.0
-        for a in range(3):
-            for b in range(3):
-                sab = 0.5 * (g[a, b] + g[b, a])
-                acc += 2.0 * sab * sab
+        # the nine terms in the order of the double loop over (a, b) they replace
+        for x, y in ((g00, g00), (g01, g10), (g02, g20), (g10, g01), (g11, g11), (g12, g21),
+                     (g20, g02), (g21, g12), (g22, g22)):
+            sab = 0.5 * (x + y)
+            acc += 2.0 * sab * sab
         out[n] = acc
 
 
 # serial and parallel (simcore._numba.twins): per-cell writes, bitwise alike
 _transport_serial, _transport_parallel = twins(_transport)
-_strain2_serial, _strain2_parallel = twins(_strain2)
+# without fastmath's arcp (as kernels.divergence): the parallel loop hoists h[b] and would
+# multiply by 1/h where the serial loop divides
+_strain2_serial, _strain2_parallel = _twins_exact_division(_strain2)
 
 
 @kernel
