@@ -171,6 +171,9 @@ def test_open_port_and_outlets_pass_air_and_conserve_mass(tmp_path):
     port, _, _ = wc.plane_field(wc.Chamber(**base, port_x=0.2, port_size=0.02), tmp_path)
     v_port = -port.flux("y+") / (0.02 * 0.15)
     assert 0.2 < v_port < 0.8 * 6.0
+    wc._MEMO.clear()                     # read back from the cache: the same inflow
+    again, cached, _ = wc.plane_field(wc.Chamber(**base, port_x=0.2, port_size=0.02), tmp_path)
+    assert cached and abs(again.flux("y+") - port.flux("y+")) < 0.02 * abs(port.flux("y+"))
     assert port.flux("y-") == 0.0 and abs(sum(port.flux(s) for s in ("x-", "x+", "y+"))) < 1e-3 * q_in
     # the port's air blows down under the port (the grains' path), not along the jet
     u, _, w = wc.to_device_frame(port, 0.15).velocity_at(np.array([[0.2, 0.0, 0.12]]))[0]

@@ -190,8 +190,28 @@ def plane_field(chamber: Chamber, cache_dir=None):
         if fcntl is not None:
             fcntl.flock(fh, fcntl.LOCK_EX)
         solver, cached = steady_field(chamber.domain(), turbulence="k_epsilon", cache_dir=folder, **STEADY)
+    if cached and solver.domain.fans:
+        _restore_fans(solver)
     _MEMO[memo_key] = solver
     return solver, cached, False
+
+
+def _restore_fans(solver) -> None:
+    """A field read from the cache gets its fans' operating speed back (the cache stores
+    the cells' velocities and pressure, and re-applies the domain's boundaries, whose fan
+    speed is the start value, not the operating point): each fan's speed is its curve's
+    flow at the stored pressure just inside the face, as the steady solve left it."""
+    from simcore.fluid.grid import FLUID
+
+    d = solver.domain
+    for fan in d.fans:
+        mask, a = fan["mask"], fan["axis"]
+        nb = np.roll(mask, 1 if fan["side"].endswith("-") else -1, axis=a) & (d.kind == FLUID)
+        area = int(nb.sum()) * float(np.prod([d.h[b] for b in range(3) if b != a]))
+        curve = fan["curve"]
+        q = float(np.interp(float(solver.p[nb].mean()) * d.rho, curve[::-1, 1], curve[::-1, 0]))
+        d.cell_vel[mask] = q / area * fan["normal"]
+    solver.update_boundaries()
 
 
 def to_device_frame(solver, depth: float, drag: DragLaw | None = None, turbulence=None) -> GriddedAir:
