@@ -307,7 +307,8 @@ def compare_chamber(width, speed, cell, workdir, walls=("low_re", "wall_function
     """Ours (the device's air: k-epsilon with log-law wall functions and the device's steady
     options, twice, the faster counts) against simpleFoam for each wall treatment in
     ``walls``, in one run; with ``diagnostic`` also ours with nu_t = 0 on the wall faces
-    (``wall="low_re"``, the wall of OpenFOAM's nutLowReWallFunction)."""
+    (``wall="low_re"``, the wall of OpenFOAM's nutLowReWallFunction). The field figures are
+    the default steady method's (local steps); the march is timed beside it."""
     from simcore.devices.winnower_chamber import STEADY, Chamber
     from simcore.fluid import FlowSolver
 
@@ -341,10 +342,10 @@ def compare_chamber(width, speed, cell, workdir, walls=("low_re", "wall_function
                 "ours_local_cpu_s": cpu_loc, "ours_local_cpu_s_both": [first_local[0], second_local[0]],
                 "ours_local_steps": it_loc,
                 "ours_local_vs_march_max_over_U": float(np.abs(u_loc - u_us).max() / speed)})
-    diag = solve(True) if diagnostic else None
+    diag = solve(True, "local") if diagnostic else None
     for r in out["openfoam"].values():
         u_of = r.pop("field")
-        r.update(chamber_fields(u_us, u_of, h, width, speed))
+        r.update(chamber_fields(u_loc, u_of, h, width, speed))
         r["cpu_ratio_openfoam_over_ours"] = r["openfoam_cpu_s"] / cpu_us
         r["cpu_ratio_openfoam_over_ours_local"] = r["openfoam_cpu_s"] / cpu_loc
         if diag is not None:
