@@ -315,6 +315,18 @@ def may_cohere(pair):
 
 
 @inline_kernel
+def may_roll(pair):
+    """True when some defined pair of the table has rolling friction: otherwise the pair
+    pass may take its variant without the rolling torque (simcore.forces)."""
+    m = pair.shape[0]
+    for i in range(m):
+        for j in range(m):
+            if pair[i, j, P_MU_R] != 0.0:
+                return True
+    return False
+
+
+@inline_kernel
 def contact_force(pair, mi, mj, overlap, r_eff, m_eff, nx, ny, nz, vx, vy, vz, hx, hy, hz, dt):
     """Force on i of one contact and the updated tangential history, any law of the table.
 

@@ -6,9 +6,9 @@ no air; free spheres only) and wall contacts (the deepest contact per wall, only
 in reach); then the pair loop computes each pair of a half Verlet list once and adds
 the force to both spheres, slab-coloured so that no two threads write one particle (see
 below). Clumps and spheres share this one path. The pair loop is written once and
-compiled in four variants (open or periodic, dry or cohesive: ``pair_kind``), the own
-pass in two (dry or cohesive), so that the common open, dry bed runs none of the other
-cases' code per contact.
+compiled in five variants (open or periodic, dry or cohesive, and the open, dry one also
+without rolling friction: ``pair_kind``), the own pass in two (dry or cohesive), so that
+the common open, dry bed runs none of the other cases' code per contact.
 
 Geometry of a pair contact: n = (x_i - x_j)/d, overlap = r_i + r_j - d, contact arms
 a_i = r_i - overlap/2 and a_j = r_j - overlap/2, R* = r_i r_j/(r_i + r_j),
@@ -23,7 +23,7 @@ import math
 
 from simcore._numba import inline_kernel, prange, specialise, twins
 from simcore.air import air_drag
-from simcore.contact import law_force, may_cohere, pull_off_distance, rolling_pair, rolling_torque
+from simcore.contact import law_force, may_cohere, may_roll, pull_off_distance, rolling_pair, rolling_torque
 from simcore.neighbors import is_periodic, minimum_image
 from simcore.wall_kernels import contact_of_wall, wall_count, wall_material
 
@@ -46,6 +46,7 @@ from simcore.wall_kernels import contact_of_wall, wall_count, wall_material
 # branch per contact. The values here are those of the general variants.
 PERIODIC = True   # some axis is periodic: minimum-image separations
 COHESIVE = True   # the table has a cohesive law: pull-off cut and the cohesive branches
+ROLLING = True    # some pair has rolling friction (the pair pass's rolling torque)
 
 
 @inline_kernel
@@ -188,8 +189,12 @@ def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
             vy = (vyi - vel[j, 1]) - (sz * nx - sx * nz)
             vz = (vzi - vel[j, 2]) - (sx * ny - sy * nx)
             mat_j = material[j]
+            # R* and m* with one division (the divider is the pair pass's bottleneck; R* is
+            # dropped by the compiler for a law that does not use it)
+            msum = mi + mj
+            inv = 1.0 / (rs * msum)
             fn, ftx, fty, ftz, h0, h1, h2 = law_force(
-                COHESIVE, pair, mat_i, mat_j, ov, ri * rj / rs, mi * mj / (mi + mj), nx, ny, nz, vx, vy, vz,
+                COHESIVE, pair, mat_i, mat_j, ov, ri * rj * msum * inv, mi * mj * rs * inv, nx, ny, nz, vx, vy, vz,
                 hist[i, k, 0], hist[i, k, 1], hist[i, k, 2], dt)
             hist[i, k, 0] = h0
             hist[i, k, 1] = h1
@@ -210,14 +215,22 @@ def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
             ux = -(ny * ftz - nz * fty)
             uy = -(nz * ftx - nx * ftz)
             uz = -(nx * fty - ny * ftx)
-            rx, ry, rz, qx, qy, qz = rolling_pair(pair, mat_i, mat_j, fn, ai, aj, wxi - wxj, wyi - wyj, wzi - wzj,
-                                                  inertia[i], inertia[j], dt)
-            tx += ai * ux + rx
-            ty += ai * uy + ry
-            tz += ai * uz + rz
-            torque[j, 0] += aj * ux + qx
-            torque[j, 1] += aj * uy + qy
-            torque[j, 2] += aj * uz + qz
+            if ROLLING:
+                rx, ry, rz, qx, qy, qz = rolling_pair(pair, mat_i, mat_j, fn, ai, aj, wxi - wxj, wyi - wyj,
+                                                      wzi - wzj, inertia[i], inertia[j], dt)
+                tx += ai * ux + rx
+                ty += ai * uy + ry
+                tz += ai * uz + rz
+                torque[j, 0] += aj * ux + qx
+                torque[j, 1] += aj * uy + qy
+                torque[j, 2] += aj * uz + qz
+            else:
+                tx += ai * ux
+                ty += ai * uy
+                tz += ai * uz
+                torque[j, 0] += aj * ux
+                torque[j, 1] += aj * uy
+                torque[j, 2] += aj * uz
         force[i, 0] += fx
         force[i, 1] += fy
         force[i, 2] += fz
@@ -230,6 +243,9 @@ def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
 own_forces_dry = specialise(_own_forces, "_dry", COHESIVE=False)
 own_forces_range = specialise(_own_forces, "_general", COHESIVE=True)
 pair_forces_open = specialise(_pair_forces, "_open", PERIODIC=False, COHESIVE=False)
+# the headline bed: open, dry and no rolling friction (a table-wide zero mu_r); the rolling
+# call's test and arguments cost 3-5 % of the pair pass there (measured, 20 k bench bed)
+pair_forces_plain = specialise(_pair_forces, "_plain", PERIODIC=False, COHESIVE=False, ROLLING=False)
 pair_forces_periodic = specialise(_pair_forces, "_periodic", PERIODIC=True, COHESIVE=False)
 pair_forces_cohesive = specialise(_pair_forces, "_cohesive", PERIODIC=False, COHESIVE=True)
 pair_forces_range = specialise(_pair_forces, "_general", PERIODIC=True, COHESIVE=True)
@@ -237,13 +253,17 @@ pair_forces_range = specialise(_pair_forces, "_general", PERIODIC=True, COHESIVE
 
 @inline_kernel
 def pair_kind(law, box):
-    """Which pair-loop variant fits: 0 open and dry, 1 periodic, 2 cohesive, 3 both."""
-    return (1 if is_periodic(box) else 0) + (2 if may_cohere(law[0]) else 0)
+    """Which pair-loop variant fits: 0 open and dry, 1 periodic, 2 cohesive, 3 both; 4 open
+    and dry with no rolling friction in the table."""
+    kind = (1 if is_periodic(box) else 0) + (2 if may_cohere(law[0]) else 0)
+    return 4 if kind == 0 and not may_roll(law[0]) else kind
 
 
 @inline_kernel
 def _pairs_of_slab(kind, qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
-    if kind == 0:
+    if kind == 4:
+        pair_forces_plain(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
+    elif kind == 0:
         pair_forces_open(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
     elif kind == 1:
         pair_forces_periodic(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box)
@@ -260,7 +280,7 @@ def _forces_half(n, t, dt, particles, walls, air, neighbours, law, gravity):
     chunk = 256
     kind = pair_kind(law, box)
     for c in prange((n + chunk - 1) // chunk):
-        if kind >= 2:
+        if kind == 2 or kind == 3:
             own_forces_range(c * chunk, min(n, (c + 1) * chunk), t, dt, particles, walls, air, wall_hist,
                              wall_near, law, gravity)
         else:
