@@ -189,12 +189,8 @@ def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
             vy = (vyi - vel[j, 1]) - (sz * nx - sx * nz)
             vz = (vzi - vel[j, 2]) - (sx * ny - sy * nx)
             mat_j = material[j]
-            # R* and m* with one division (the divider is the pair pass's bottleneck; R* is
-            # dropped by the compiler for a law that does not use it)
-            msum = mi + mj
-            inv = 1.0 / (rs * msum)
             fn, ftx, fty, ftz, h0, h1, h2 = law_force(
-                COHESIVE, pair, mat_i, mat_j, ov, ri * rj * msum * inv, mi * mj * rs * inv, nx, ny, nz, vx, vy, vz,
+                COHESIVE, pair, mat_i, mat_j, ov, ri * rj / rs, mi * mj / (mi + mj), nx, ny, nz, vx, vy, vz,
                 hist[i, k, 0], hist[i, k, 1], hist[i, k, 2], dt)
             hist[i, k, 0] = h0
             hist[i, k, 1] = h1
