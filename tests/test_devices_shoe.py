@@ -257,8 +257,9 @@ def test_cfd_air_lifts_the_straw_not_the_grain():
 
 def test_verify_judges_figure9_on_paired_seed_differences():
     # simcore.verify.shoe judges each comparison on the per-seed differences (the two
-    # points share their seeds); the grid is the README's 18 runs on computed air, the
-    # expected figures worked by hand from its table
+    # points share their seeds); the grid is 18 runs on computed air of 2026-12-19 (with
+    # the old straw feed, which placed 40-58 % of the straw: only data for the judge
+    # here), the expected figures worked by hand from them
     from simcore.verify.shoe import judge_figure9, paired, unpaired_sd
 
     rows = {1.2: [[8.45, 6.87, 11.67], [7.94, 7.93, 14.07], [9.11, 9.02, 9.82]],
