@@ -126,3 +126,46 @@ def ghost_rules(domain, unk_mask: np.ndarray, a: int):
     vel = np.ascontiguousarray(domain.cell_vel[..., a].reshape(-1))
     per = [bool(p) for p in domain.periodic]
     return _rules(kind, vel, unk_mask.reshape(-1), a, d[0], d[1], d[2], per[0], per[1], per[2], G)
+
+
+class Openings:
+    """The pressure of a domain's openings (Domain.opening), moved with the flow.
+
+    Each opening cell is an outlet cell of the pressure equation (a Dirichlet value held
+    in the solver's ``p`` there); before each step its value becomes the total-pressure
+    condition p0 = 0 read from the current normal speed u_n of its face (positive into
+    the domain): p = -u_n^2 / 2 where air enters, p = 0 where it leaves, under-relaxed by
+    ``relax``. The lag is one step; where the step's Courant number C is below 1 it is
+    stable (a change of u_n moves p by u_n du_n, which moves u_n back by C du_n)."""
+
+    def __init__(self, solver, relax: float = 1.0):
+        d = solver.domain
+        P = solver.poisson
+        is_open = d.open_mask.reshape(-1)[P.d_cell]
+        self.link = np.flatnonzero(is_open)
+        self.cell = P.d_cell[self.link]
+        # the face between the row's cell and the opening cell: its + face when the
+        # opening lies on the + side, else the opening cell's own + face
+        axes = P.l_axis[P.d_link[self.link]]
+        sign = P.d_sign[self.link]
+        row_cells = P.cells[P.d_row[self.link]]
+        self.face = np.where(sign > 0, row_cells, self.cell)
+        self.face_axis = axes
+        self.inward = -sign.astype(float)      # u_n = inward * q[face]
+        self.cells, self.inv = np.unique(self.cell, return_inverse=True)
+        self.count = np.bincount(self.inv, minlength=self.cells.size).astype(float)
+        self.relax = float(relax)
+        self.inflow = np.zeros(self.cells.size, dtype=bool)
+
+    def update(self, solver) -> None:
+        """New opening pressures (kinematic, in ``solver.p``) from the current faces."""
+        un = np.empty(self.face.size)
+        for a in range(3):
+            sel = self.face_axis == a
+            if sel.any():
+                un[sel] = self.inward[sel] * solver.q[a].reshape(-1)[self.face[sel]]
+        inn = np.maximum(un, 0.0)
+        target = -0.5 * np.bincount(self.inv, weights=inn * inn, minlength=self.cells.size) / self.count
+        self.inflow = np.bincount(self.inv, weights=un, minlength=self.cells.size) > 0.0
+        pf = solver.p.reshape(-1)
+        pf[self.cells] += self.relax * (target - pf[self.cells])

@@ -67,6 +67,11 @@ def load(solver, cache_dir, key: dict) -> bool:
                 arr[...] = data[k]
     except (OSError, ValueError, json.JSONDecodeError):
         return False
+    if solver.domain.fans:
+        # a fan's speed is a boundary of the domain, not an array: the start value until
+        # the steady solve moved it; back to its operating point, the curve's flow at the
+        # stored pressure (where the solve stopped, fan_change < 1e-4)
+        solver._follow_fan_curves(relax=1.0)
     solver._apply_bc()
     return True
 

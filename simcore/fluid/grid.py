@@ -6,6 +6,8 @@ of a moving wall, the air speed of an inlet). Two layers of ghost cells surround
 ``nx x ny x nz`` interior so that every stencil stays inside the arrays; the six sides of
 the box are patches named as in OpenFOAM ("x-", "x+", ...), each a wall, an inlet, an
 outlet or periodic. A domain with ``nz == 1`` is periodic in z, i.e. a plane (2-D) flow.
+An opening (:meth:`Domain.opening`) is an outlet cell whose pressure follows the flow
+(total pressure 0: simcore.fluid.boundary.Openings); ``open_mask`` marks its cells.
 
 Inside the box, solid cells come from the DEM's own wall objects (:meth:`Domain.add_walls`)
 and porous plates (sieves, louvres) add a pressure-drop law (:meth:`Domain.add_porous_plate`).
@@ -93,6 +95,8 @@ class Domain:
         self.periodic = [False, False, shape[2] == 1]
         self.log: list[dict] = []  # every call, for the cache key
         self.fans: list[dict] = []
+        # opening cells (outlet cells whose pressure follows the flow: Domain.opening)
+        self.open_mask = np.zeros(self.dims, dtype=bool)
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -137,6 +141,7 @@ class Domain:
         vel = _vec(velocity, f"side {side!r} velocity (m/s)")
         self.kind[sl] = KIND_NAMES[kind]
         self.cell_vel[sl] = vel
+        self.open_mask[sl] = False
         return self
 
     def _patch(self, side, kind, velocity, lo, hi, what):
@@ -168,7 +173,8 @@ class Domain:
         mask &= sel
         self.kind[mask] = kind
         self.cell_vel[mask] = velocity
-        return None
+        self.open_mask[mask] = False
+        return mask
 
     def inlet(self, side: str, velocity, lo=None, hi=None) -> Domain:
         """Air enters through the rectangle ``lo..hi`` (m; its extent on the side's own
@@ -214,6 +220,19 @@ class Domain:
                          "hi": None if hi is None else list(np.ravel(hi))})
         self._patch(side, OUTLET, np.zeros(3), self.lo if lo is None else lo, self.hi if hi is None else hi,
                     "outlet")
+        return self
+
+    def opening(self, side: str, lo=None, hi=None) -> Domain:
+        """An opening to still room air at total pressure 0 on ``lo..hi`` of ``side``
+        (OpenFOAM's totalPressure p0 = 0 with pressureInletOutletVelocity): where air
+        leaves, static p = 0 and zero normal gradient of velocity, as an outlet; where it
+        enters, static p = -|u_n|^2 / 2 (Bernoulli from rest, u_n the face's normal
+        speed, lagged by one step), and k-epsilon takes the domain's ambient start values."""
+        self.log.append({"opening": side, "lo": None if lo is None else list(np.ravel(lo)),
+                         "hi": None if hi is None else list(np.ravel(hi))})
+        mask = self._patch(side, OUTLET, np.zeros(3), self.lo if lo is None else lo,
+                           self.hi if hi is None else hi, "opening")
+        self.open_mask[mask] = True
         return self
 
     def add_box(self, lo, hi) -> Domain:

@@ -1,9 +1,10 @@
 """The pressure Poisson equation lap(p) = rhs on the fluid cells, assembled once per domain.
 
 Links between two fluid cells across an unknown face carry 1/h^2; a link to an outlet
-cell is a Dirichlet p = 0 there; a fixed face (wall, inlet) carries no link (the
-Neumann condition of the projection). A domain without outlet is singular: the level of
-p is then fixed in the first cell (its row and column replaced by the identity, which
+cell is a Dirichlet p = 0 there (or the value an opening sets there:
+:meth:`Poisson.dirichlet_rhs`); a fixed face (wall, inlet) carries no link (the Neumann
+condition of the projection). A domain without outlet is singular: the level of p is then
+fixed in the first cell (its row and column replaced by the identity, which
 keeps the matrix symmetric). Solved by a sparse LU (SuperLU, scipy) up to ``LU_MAX``
 unknowns and by algebraic multigrid (pyamg, smoothed aggregation as a preconditioner of
 conjugate gradients) above, where LU fill-in grows too fast in 3-D.
@@ -58,7 +59,7 @@ class Poisson:
         strides = np.array(kind.strides) // kind.itemsize
         strides[np.array(dims) == 1] = 0
         # every open face of every fluid cell: (row, column or -1 for p = 0, face, axis, 1/h^2)
-        rows, cols, faces, axes, ws = [], [], [], [], []
+        rows, cols, faces, axes, ws, nbs, signs = [], [], [], [], [], [], []
         dirichlet = False
         for a in range(3):
             w = 1.0 / domain.h[a] ** 2
@@ -76,11 +77,21 @@ class Poisson:
                 faces.append(face[r])
                 axes.append(np.full(r.size, a))
                 ws.append(np.full(r.size, w))
+                nbs.append(nb[r])
+                signs.append(np.full(r.size, sign))
         self.l_row = np.concatenate(rows)
         self.l_col = np.concatenate(cols)
         self.l_face = np.concatenate(faces)
         self.l_axis = np.concatenate(axes)
         self.l_w = np.concatenate(ws)
+        # the Dirichlet links (to an outlet cell): the row, the outlet cell, and on which
+        # side of the row's cell it lies (+1: the + side); its weight at each update
+        dl = np.flatnonzero(self.l_col < 0)
+        self.d_link = dl
+        self.d_row = self.l_row[dl]
+        self.d_cell = np.concatenate(nbs)[dl]
+        self.d_sign = np.concatenate(signs)[dl]
+        self.d_w = self.l_w[dl]
         counts = np.bincount(self.l_row, minlength=n)
         if np.any(counts == 0):
             bad = int(np.flatnonzero(counts == 0)[0])
@@ -127,6 +138,7 @@ class Poisson:
                 sel = self.l_axis == a
                 c[sel] = coef[a].reshape(-1)[self.l_face[sel]]
         v = self.l_w * c
+        self.d_w = v[self.d_link]
         diag = -np.bincount(self.l_row, weights=v, minlength=n)
         vals = np.concatenate([v[self._off], diag])
         if self.singular:
@@ -144,6 +156,12 @@ class Poisson:
 
             with _one_blas_thread():
                 self._amg = pyamg.smoothed_aggregation_solver(-A.tocsr(), symmetry="symmetric")
+
+    def dirichlet_rhs(self, p_flat: np.ndarray) -> np.ndarray:
+        """What the outlet cells' pressures ``p_flat`` (padded, flattened) add to the
+        right-hand side: a row's link to an outlet at p_b moves w p_b there (an outlet
+        at p = 0 adds nothing)."""
+        return np.bincount(self.d_row, weights=self.d_w * p_flat[self.d_cell], minlength=self.n)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         b = np.array(rhs, dtype=float)

@@ -24,7 +24,7 @@ import numpy as np
 import simcore.fluid.kernels as K
 from simcore._numba import get_threads
 from simcore.errors import SimcoreInputError
-from simcore.fluid.boundary import ghost_rules, periodic_copy, unknown_faces
+from simcore.fluid.boundary import Openings, ghost_rules, periodic_copy, unknown_faces
 from simcore.fluid.grid import FLUID, Domain, G
 from simcore.fluid.poisson import Poisson
 from simcore.fluid.result import SolveResult, not_converged
@@ -107,6 +107,8 @@ class FlowSolver:
         self.u_ref = float(u_ref) if u_ref else max(float(np.abs(domain.cell_vel).max()),
                                                     math.sqrt(float(np.abs(self.body).max()) * self.l_ref), 1e-3)
         self.turbulence = _turbulence(turbulence, self)
+        # openings (total pressure 0): their pressure follows the flow, step by step
+        self.openings = Openings(self) if domain.open_mask.any() else None
         self._apply_bc()
         self.update_damping()
 
@@ -224,6 +226,8 @@ class FlowSolver:
         if self.turbulence is not None:
             self.turbulence.update(self, dt)
         self._poisson_for(dt)
+        if self.openings is not None:
+            self.openings.update(self)
         flat = [x.reshape(-1) for x in q]
         cmax = max(K.max_abs_all(flat[a]) * dt / h[a] for a in range(3))
         # the fixed weight while the step allows it (every steady step); a faster
@@ -240,8 +244,10 @@ class FlowSolver:
         ef = [x.reshape(-1) for x in self.eps_face]
         divergence(self.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, self._div)
         self._div /= dt
-        pc = self.poisson.solve(self._div)
         pf = self.p.reshape(-1)
+        if self.openings is not None:
+            self._div -= self.poisson.dirichlet_rhs(pf)
+        pc = self.poisson.solve(self._div)
         scatter(self.cells, pc, pf)
         periodic_copy(self.p, self.domain.periodic)
         for a in range(3):

@@ -153,6 +153,8 @@ def _step(solver, ls: LocalSteps, gam: float) -> None:
     update = (_local_update_serial, _local_update_parallel)[par]
     if solver.turbulence is not None:
         solver.turbulence.update(solver, ls.cell_dt)
+    if solver.openings is not None:
+        solver.openings.update(solver)
     flat = [x.reshape(-1) for x in q]
     nu = solver.nu.reshape(-1)
     tmp = solver._steady_tmp
@@ -168,8 +170,10 @@ def _step(solver, ls: LocalSteps, gam: float) -> None:
     ff = [x.reshape(-1) for x in f]
     ef = [x.reshape(-1) for x in solver.eps_face]
     divergence(solver.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, solver._div)
-    pc = solver.poisson.solve(solver._div)
     pf = solver.p.reshape(-1)
+    if solver.openings is not None:
+        solver._div -= solver.poisson.dirichlet_rhs(pf)
+    pc = solver.poisson.solve(solver._div)
     scatter(solver.cells, pc, pf)
     periodic_copy(solver.p, solver.domain.periodic)
     for a in range(3):

@@ -152,6 +152,8 @@ class KEpsilon:
         self.k_in = 1.5 * (self.intensity * speed) ** 2
         self.e_in = C_MU ** 0.75 * np.maximum(self.k_in, 1e-14) ** 1.5 / l_in
         self.eps = np.full(kind.shape, C_MU ** 0.75 * self.k.max() ** 1.5 / l_in)
+        # the room's air entering an opening (Domain.opening) brings these start values
+        self.k_amb, self.e_amb = float(self.k.max()), float(self.eps.max())
         self.cells = solver.cells
         # ghost cells next to fluid: zero gradient (mean of their fluid neighbours)
         flat = kind.reshape(-1)
@@ -242,6 +244,11 @@ class KEpsilon:
         k[:] = kn
         e[:] = en
         self._fill()
+        op = solver.openings
+        if op is not None and op.inflow.any():
+            # inflow through an opening: the ambient values (outflow: zero gradient)
+            k[op.cells[op.inflow]] = self.k_amb
+            e[op.cells[op.inflow]] = self.e_amb
         nut = np.minimum(C_MU * k * k / e, self.max_ratio * nu0)
         nut[solver.domain.kind.reshape(-1) != FLUID] = 0.0
         self.nu_t.reshape(-1)[:] = nut
