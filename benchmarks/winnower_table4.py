@@ -3,7 +3,7 @@ Screening System Based on DEM-CFD Coupled Rice Seed Testing Platform", MDPI, 202
 27 settings, model R_L beside the source's, Pearson r, RMSE and the first-order effects.
 
     python benchmarks/winnower_table4.py --air cfd [--calibrate [--fit-runs 3,7,11]] [--model dilute|dem]
-        [--cell-mm H] [--chamber-depth-mm D] [--outlets closed|open] [--port closed|open] [--top wall|open]
+        [--cell-mm H] [--chamber-depth-mm D] [--outlets closed|open|opening] [--port closed|open] [--top wall|open]
         [--seeds 1,2,3] [--only 3,4,8]
 
 ``--calibrate`` refits the model's two constants (splitter offset, unfilled density sd)
@@ -90,7 +90,7 @@ def main(argv=None):
     ap.add_argument("--sd", type=float, default=None, help="unfilled density sd")
     ap.add_argument("--cell-mm", type=float, default=None)
     ap.add_argument("--chamber-depth-mm", type=float, default=None, help="> 0: the 3-D chamber (air cfd)")
-    ap.add_argument("--outlets", default=None, choices=("closed", "open"), help="chamber_outlets (air cfd)")
+    ap.add_argument("--outlets", default=None, choices=("closed", "open", "opening"), help="chamber_outlets (air cfd)")
     ap.add_argument("--top", default=None, choices=("wall", "open"), help="chamber_top (air cfd)")
     ap.add_argument("--port", default=None, choices=("closed", "open"), help="chamber_port (air cfd)")
     ap.add_argument("--seeds", default="1,2,3", help="random seeds of each row, comma-separated")

@@ -184,6 +184,21 @@ def test_open_port_and_outlets_pass_air_and_conserve_mass(tmp_path):
     assert abs(sum(opened.flux(s) for s in ("x-", "x+", "y-", "y+"))) < 1e-3 * q_in
 
 
+def test_outlets_as_openings_take_room_air_at_total_pressure_zero(tmp_path):
+    # outlets 1 and 2 as openings: the collectors' still air is drawn up into the chamber
+    # (the entrainment of the jet), each inflow face at static p = -u^2 / 2 (Bernoulli from
+    # rest, kinematic), each outflow face at p = 0; mass is conserved
+    q_in = 6.0 * 0.05 * 0.15
+    s, _, _ = wc.plane_field(wc.Chamber(section_width=0.05, air_speed=6.0, cell=0.01, outlets="opening"), tmp_path)
+    assert -s.flux("y-") > 0.3 * q_in
+    assert abs(sum(s.flux(x) for x in ("x-", "x+", "y-"))) < 1e-3 * q_in
+    op = s.openings
+    un = s.q[1].reshape(-1)[op.face]        # the solver's y- side: inward = +v
+    p = s.p.reshape(-1)[op.cells]
+    assert np.allclose(p[op.inflow], -0.5 * un[op.inflow] ** 2, rtol=1e-2, atol=1e-6)
+    assert np.all(p[~op.inflow] == 0.0)
+
+
 def test_bad_port_and_outlets():
     with pytest.raises(SimcoreInputError, match="chamber_outlets"):
         simulate({"air": "cfd", "chamber_outlets": "ajar"}, 0)
@@ -200,3 +215,12 @@ def test_open_port_keeps_the_distances_signs(cache):
                               seed=5).removal_rate for c, b in ((0.15, 0.03), (0.25, 0.03), (0.15, 0.09))}
     assert r[(0.15, 0.03)] - r[(0.25, 0.03)] > 2.0, r
     assert r[(0.15, 0.03)] - r[(0.15, 0.09)] > 2.0, r
+
+
+def test_outlets_as_openings_keep_the_horizontal_distance_sign(cache):
+    # outlets 1 and 2 as openings (total pressure 0) with the constants refitted for them
+    # on runs 3, 7 and 11 (devices README): R_L falls with the port's horizontal distance,
+    # the source's sign (-15.7 per coded unit; Table 4 on this chamber: -11.4)
+    kw = dict(chamber_outlets="opening", splitter_offset=0.87, unfilled_density_sd=2.0, vertical_distance=0.06)
+    r = {c: run_winnower(_light(horizontal_distance=c, **kw), seed=5).removal_rate for c in (0.15, 0.25)}
+    assert r[0.15] - r[0.25] > 5.0, r

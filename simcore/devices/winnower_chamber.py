@@ -8,10 +8,12 @@ air inlet is a slot of height ``section_width`` in the back wall (x = 0, centred
 z = 0); the roof (z = ``roof``) and the collection plane over outlets 1 and 2 (z =
 -``floor``) are walls by default; the air outlet is the far end (x = ``length``, p = 0).
 The drop port is a hole for grains only, unless ``port_size`` > 0 opens a roof slot above
-it through which the room's air enters at total pressure 0 (a fan curve of Bernoulli's
-loss: an inflow at static p = 0 would gain its kinetic energy for nothing). ``outlets =
-"open"`` and ``top = "open"`` make the collection plane and the roof static p = 0
-openings (the solver's outlet, both ways: an upper bound of the air they let in). The
+it through which the room's air enters at total pressure 0 (simcore.fluid's opening:
+static p = -rho v^2 / 2 where air enters, p = 0 where it leaves; an inflow at static
+p = 0 would gain its kinetic energy for nothing). ``outlets = "opening"`` makes the
+collection plane such an opening; ``outlets = "open"`` and ``top = "open"`` make the
+collection plane and the roof static p = 0 outlets (both ways: an upper bound of the air
+they let in). The
 chosen dimensions and what each opening does are in simcore/devices/README.md. The closed
 chamber does not depend on the horizontal or vertical distance of the port, so a 27-run
 Box-Behnken study needs 9 fields (3 widths x 3 speeds); with the port open, 27 (x 3
@@ -52,7 +54,9 @@ class SteadyOptions(TypedDict):
 
 STEADY: SteadyOptions = {"tol": 2e-3, "max_steps": 40_000, "cfl": 0.5}   # pseudo-time convergence of a field
 ENV_CACHE = "SIMCORE_AIR_CACHE"
-OUTLETS = ("closed", "open")   # the collection plane over outlets 1 and 2: a wall, or open (p = 0)
+# the collection plane over outlets 1 and 2: a wall, open (static p = 0 both ways), or an
+# opening (total pressure 0: simcore.fluid Domain.opening)
+OUTLETS = ("closed", "open", "opening")
 TOPS = ("wall", "open")        # the roof: a wall, or open (p = 0)
 # The model's two constants on computed air, fitted to runs 3, 6 and 16 of Table 4 only
 # (benchmarks/winnower_table4.py --calibrate; simcore/devices/README.md)
@@ -86,7 +90,7 @@ class Chamber:
     # that length along x, centred on port_x, across the whole plane field (0: closed)
     port_x: float = 0.0
     port_size: float = 0.0
-    port_bc: str = "total"      # "total": the room's air enters at total pressure 0; "static": p = 0
+    port_bc: str = "total"      # "total": an opening at total pressure 0 (Domain.opening); "static": p = 0
 
     def check(self) -> None:
         if self.outlets not in OUTLETS:
@@ -135,6 +139,8 @@ class Chamber:
         d.side("x+", "outlet")
         if self.outlets == "open":
             d.outlet("y-")      # solver y- is the device's collection plane z = -floor
+        elif self.outlets == "opening":
+            d.opening("y-")
         if self.top == "open":
             d.outlet("y+")      # solver y+ is the roof
         elif self.port_size > 0:
@@ -145,12 +151,9 @@ class Chamber:
             if self.port_bc == "static":
                 d.outlet("y+", lo=lo, hi=hi)
             else:
-                # the room's still air enters at total pressure 0: static p = -rho v^2 / 2 under
-                # the port, written as a fan curve (pressure rise -rho/2 (Q/area)^2; no
-                # inflow when the chamber is above the room's pressure there)
-                area = self.port_size * (2 * b if b else self.depth)
-                q = np.linspace(0.0, 4.0 * self.air_speed * area, 41)
-                d.fan("y+", np.column_stack([q, -0.5 * d.rho * (q / area) ** 2 - 1e-9 * q]), lo=lo, hi=hi)
+                # the room's still air enters at total pressure 0: static p = -rho v^2 / 2
+                # under the port where it flows in, p = 0 where it would flow out
+                d.opening("y+", lo=lo, hi=hi)
         return d
 
     def key(self) -> dict:
@@ -190,28 +193,8 @@ def plane_field(chamber: Chamber, cache_dir=None):
         if fcntl is not None:
             fcntl.flock(fh, fcntl.LOCK_EX)
         solver, cached = steady_field(chamber.domain(), turbulence="k_epsilon", cache_dir=folder, **STEADY)
-    if cached and solver.domain.fans:
-        _restore_fans(solver)
     _MEMO[memo_key] = solver
     return solver, cached, False
-
-
-def _restore_fans(solver) -> None:
-    """A field read from the cache gets its fans' operating speed back (the cache stores
-    the cells' velocities and pressure, and re-applies the domain's boundaries, whose fan
-    speed is the start value, not the operating point): each fan's speed is its curve's
-    flow at the stored pressure just inside the face, as the steady solve left it."""
-    from simcore.fluid.grid import FLUID
-
-    d = solver.domain
-    for fan in d.fans:
-        mask, a = fan["mask"], fan["axis"]
-        nb = np.roll(mask, 1 if fan["side"].endswith("-") else -1, axis=a) & (d.kind == FLUID)
-        area = int(nb.sum()) * float(np.prod([d.h[b] for b in range(3) if b != a]))
-        curve = fan["curve"]
-        q = float(np.interp(float(solver.p[nb].mean()) * d.rho, curve[::-1, 1], curve[::-1, 0]))
-        d.cell_vel[mask] = q / area * fan["normal"]
-    solver.update_boundaries()
 
 
 def to_device_frame(solver, depth: float, drag: DragLaw | None = None, turbulence=None) -> GriddedAir:

@@ -90,9 +90,11 @@ class WinnowerParams(DeviceParams):
     chamber_depth: float = number(0.0, "m", 0.0, 2.0, "0: plane chamber air (one cell across); > 0: 3-D chamber "
                                   "this deep across the jet, the air inlet centred in it (air = cfd)",
                                   plan="chamber_depth_mm", scale=1e-3, source="not given")
-    chamber_outlets: str = choice("closed", ("closed", "open"), "outlets 1 and 2 for the chamber air: `closed`: the "
-                                  "collection plane is a wall (closed collector boxes); `open`: static p = 0 "
-                                  "there, air enters or leaves freely (air = cfd)", plan="chamber_outlets")
+    chamber_outlets: str = choice("closed", ("closed", "open", "opening"), "outlets 1 and 2 for the chamber air: "
+                                  "`closed`: the collection plane is a wall (closed collector boxes); `open`: "
+                                  "static p = 0 there, air enters or leaves freely; `opening`: total pressure 0 "
+                                  "(the room's still air enters at p = -rho u^2 / 2, leaves at p = 0) "
+                                  "(air = cfd)", plan="chamber_outlets")
     chamber_top: str = choice("wall", ("wall", "open"), "the chamber roof for the chamber air: a `wall`, or `open` "
                               "(static p = 0, as over an open rig) (air = cfd)", plan="chamber_top")
     chamber_port: str = choice("closed", ("closed", "open"), "the drop port for the chamber air: `closed` (a hole "
