@@ -218,11 +218,29 @@ class FlowSolver:
         ``kernels.PARALLEL_MIN_CELLS`` fluid cells."""
         return self.threads > 1 and self.n_cells >= K.PARALLEL_MIN_CELLS and get_threads() > 1
 
+    def _pressure(self, ff: list, dt: float | None = None) -> np.ndarray:
+        """The projection's pressure from the predicted face fluxes ``ff`` (flat): the
+        divergence (over ``dt`` for a time step; the local steps' pressure carries their
+        steps in its operator), the openings' Dirichlet values, the solve; written into
+        ``self.p`` and returned flat."""
+        par = int(self.parallel)
+        divergence, scatter = K.TWINS["divergence"][par], K.TWINS["scatter"][par]
+        ef = [x.reshape(-1) for x in self.eps_face]
+        divergence(self.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], self.h, self.s, self._div)
+        if dt is not None:
+            self._div /= dt
+        pf = self.p.reshape(-1)
+        if self.openings is not None:
+            self._div -= self.poisson.dirichlet_rhs(pf)
+        pc = self.poisson.solve(self._div)
+        scatter(self.cells, pc, pf)
+        periodic_copy(self.p, self.domain.periodic)
+        return pf
+
     def _step(self, dt: float) -> None:
         q, f, h, s = self.q, self.f, self.h, self.s
         par = int(self.parallel)
-        predictor, divergence, correct, scatter, copy = (K.TWINS[k][par] for k in
-                                                         ("predictor", "divergence", "correct", "scatter", "copy"))
+        predictor, correct, copy = (K.TWINS[k][par] for k in ("predictor", "correct", "copy"))
         if self.turbulence is not None:
             self.turbulence.update(self, dt)
         self._poisson_for(dt)
@@ -242,14 +260,7 @@ class FlowSolver:
             periodic_copy(f[a], self.domain.periodic)
         ff = [x.reshape(-1) for x in f]
         ef = [x.reshape(-1) for x in self.eps_face]
-        divergence(self.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, self._div)
-        self._div /= dt
-        pf = self.p.reshape(-1)
-        if self.openings is not None:
-            self._div -= self.poisson.dirichlet_rhs(pf)
-        pc = self.poisson.solve(self._div)
-        scatter(self.cells, pc, pf)
-        periodic_copy(self.p, self.domain.periodic)
+        pf = self._pressure(ff, dt)
         for a in range(3):
             correct(self.idx[a], a, ff[a], pf, ef[a], self.damp[a].reshape(-1), h, s, dt, flat[a])
         self._apply_bc()

@@ -148,8 +148,7 @@ class LocalSteps:
 def _step(solver, ls: LocalSteps, gam: float) -> None:
     q, f, h, s = solver.q, solver.f, solver.h, solver.s
     par = int(solver.parallel)
-    predictor, divergence, correct, scatter, copy = (K.TWINS[k][par] for k in
-                                                     ("predictor", "divergence", "correct", "scatter", "copy"))
+    predictor, correct, copy = (K.TWINS[k][par] for k in ("predictor", "correct", "copy"))
     update = (_local_update_serial, _local_update_parallel)[par]
     if solver.turbulence is not None:
         solver.turbulence.update(solver, ls.cell_dt)
@@ -168,14 +167,7 @@ def _step(solver, ls: LocalSteps, gam: float) -> None:
                f[a].reshape(-1))
         periodic_copy(f[a], solver.domain.periodic)
     ff = [x.reshape(-1) for x in f]
-    ef = [x.reshape(-1) for x in solver.eps_face]
-    divergence(solver.cells, ff[0], ff[1], ff[2], ef[0], ef[1], ef[2], h, s, solver._div)
-    pf = solver.p.reshape(-1)
-    if solver.openings is not None:
-        solver._div -= solver.poisson.dirichlet_rhs(pf)
-    pc = solver.poisson.solve(solver._div)
-    scatter(solver.cells, pc, pf)
-    periodic_copy(solver.p, solver.domain.periodic)
+    pf = solver._pressure(ff)
     for a in range(3):
         correct(solver.idx[a], a, ff[a], pf, ls.eps_corr[a].reshape(-1), ls.zero, h, s, 1.0, flat[a])
     solver._apply_bc()
