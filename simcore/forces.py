@@ -214,19 +214,15 @@ def _pair_forces(qlo, qhi, order, dt, particles, neigh, nneigh, hist, law, box):
             if ROLLING:
                 rx, ry, rz, qx, qy, qz = rolling_pair(pair, mat_i, mat_j, fn, ai, aj, wxi - wxj, wyi - wyj,
                                                       wzi - wzj, inertia[i], inertia[j], dt)
-                tx += ai * ux + rx
-                ty += ai * uy + ry
-                tz += ai * uz + rz
-                torque[j, 0] += aj * ux + qx
-                torque[j, 1] += aj * uy + qy
-                torque[j, 2] += aj * uz + qz
             else:
-                tx += ai * ux
-                ty += ai * uy
-                tz += ai * uz
-                torque[j, 0] += aj * ux
-                torque[j, 1] += aj * uy
-                torque[j, 2] += aj * uz
+                # a compile-time zero: the variant's additions fold away
+                rx = ry = rz = qx = qy = qz = 0.0
+            tx += ai * ux + rx
+            ty += ai * uy + ry
+            tz += ai * uz + rz
+            torque[j, 0] += aj * ux + qx
+            torque[j, 1] += aj * uy + qy
+            torque[j, 2] += aj * uz + qz
         force[i, 0] += fx
         force[i, 1] += fy
         force[i, 2] += fz

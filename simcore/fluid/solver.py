@@ -185,6 +185,13 @@ class FlowSolver:
         """The largest Courant number at which the blend keeps its fixed weight ``upwind``."""
         return self.upwind / COURANT_MARGIN
 
+    def blend_weight(self, dt: float) -> float:
+        """The donor-cell weight gamma of a step dt: the fixed ``upwind`` while the step
+        allows it (every steady step, the local steps' too), else the weight a faster
+        transient step's Courant number needs."""
+        cmax = max(K.max_abs_all(q.reshape(-1)) * dt / self.h[a] for a, q in enumerate(self.q))
+        return max(self.upwind, min(1.0, COURANT_MARGIN * cmax))
+
     def stable_dt(self, cfl: float = 0.5) -> float:
         """Largest step with Courant number min(``cfl``, ``courant_max``) and diffusion
         number ``cfl``/2."""
@@ -247,10 +254,7 @@ class FlowSolver:
         if self.openings is not None:
             self.openings.update(self)
         flat = [x.reshape(-1) for x in q]
-        cmax = max(K.max_abs_all(flat[a]) * dt / h[a] for a in range(3))
-        # the fixed weight while the step allows it (every steady step); a faster
-        # transient step takes the weight its Courant number needs
-        gam = max(self.upwind, min(1.0, COURANT_MARGIN * cmax))
+        gam = self.blend_weight(dt)
         nu = self.nu.reshape(-1)
         for a in range(3):
             b, c = (a + 1) % 3, (a + 2) % 3

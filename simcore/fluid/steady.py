@@ -174,14 +174,6 @@ def _step(solver, ls: LocalSteps, gam: float) -> None:
     solver.steps += 1
 
 
-def _gamma(solver, dt: float) -> float:
-    """The donor-cell weight of the global march at its step dt (FlowSolver._step): the
-    solver's fixed ``upwind`` at every step a steady solve takes."""
-    flat = [x.reshape(-1) for x in solver.q]
-    cmax = max(K.max_abs_all(flat[a]) * dt / solver.h[a] for a in range(3))
-    return max(solver.upwind, min(1.0, K.COURANT_MARGIN * cmax))
-
-
 def local_steady(solver, tol: float = 1e-5, max_steps: int = 20000, cfl: float = 0.5, check_every: int = 20,
                  min_steps: int = 50, local_cfl: float = 0.95, max_ratio: float = 4.0, startup: float = 1.0,
                  ramp: int = 500, refresh_every: int = 100, switch: float = 0.05):
@@ -244,7 +236,7 @@ def local_steady(solver, tol: float = 1e-5, max_steps: int = 20000, cfl: float =
                     w2 = 0.0 if settled < 0 else (min(1.0, (it - settled) / ramp) if ramp > 0 else 1.0)
                     ls.local_cfl = cfl + (local_cfl - cfl) * w2
                     ls.refresh()
-                gam = _gamma(solver, ls.dt_global)
+                gam = solver.blend_weight(ls.dt_global)
                 for a in range(3):
                     old[a][...] = solver.q[a]
             _step(solver, ls, gam)
